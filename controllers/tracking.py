@@ -1,0 +1,89 @@
+"""Runtime tracking law ``V = V_ff + V_fb`` (eqs. 27-30).
+
+Feedback uses the wheel angle and rate errors ``eta = [q2_ref - q2, q2'_ref - q2']``
+(eq. 29-30) with the *stabilising* sign ``V_fb = +K eta``: with the paper's ``e = q2^d - q2``
+and ``eta' = A_i eta - B_i V_fb`` (eq. 30), ``V_fb = -K eta`` as printed gives
+``A_i + B_i K``, which is unstable for the SQS gain; the certificate holds for
+``A_i - B_i K``, i.e. ``V_fb = +K eta``.
+
+The reference is given sampled at the control ticks, so the law does no interpolation.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+__all__ = ["TrackingController", "linearised_feedforward"]
+
+
+def linearised_feedforward(N2, N1, N0, q2, q2dot, q2ddot) -> np.ndarray:
+    """``V_ff = N_2i q2''^d + N_1i q2'^d + N_0i q2^d`` (eq. 28), vectorised.
+
+    Parameters
+    ----------
+    N2 : (2, 2) or (n, 2, 2)
+    N1, N0 : (n, 2, 2)
+        Linearisation at each sample (eq. 25).
+    q2, q2dot, q2ddot : (n, 2)
+        Reference wheel angles [rad], rates [rad/s], accelerations [rad/s^2].
+    """
+    N2 = np.broadcast_to(np.asarray(N2, float), np.shape(N1))
+    return (np.einsum("nij,nj->ni", N2, q2ddot) + np.einsum("nij,nj->ni", N1, q2dot)
+            + np.einsum("nij,nj->ni", N0, q2))
+
+
+class TrackingController:
+    """Static-gain tracking controller with feedforward, evaluated at control tick ``k``.
+
+    Parameters
+    ----------
+    K : (2, 4) array_like
+        ``[K_p, K_v]`` [V/rad, V s/rad].
+    q2_ref, q2dot_ref : (n, 2) array_like
+        Reference wheel angles [rad] and rates [rad/s] at the control ticks.
+    v_ff : (n, 2) array_like
+        Feedforward voltages [V] at the control ticks.
+    supply_voltage_v : float or None
+        Saturate each commanded voltage to ``[-supply, supply]`` [V]; ``None``: unlimited.
+    """
+
+    def __init__(self, K, q2_ref, q2dot_ref, v_ff, supply_voltage_v: float | None = None):
+        K = np.asarray(K, float)
+        if K.shape != (2, 4) or not np.all(np.isfinite(K)):
+            raise ValueError(f"K: must be a finite 2x4 matrix, got shape {K.shape}")
+        self.K = K
+        self.q2_ref = np.ascontiguousarray(q2_ref, float)
+        self.q2dot_ref = np.ascontiguousarray(q2dot_ref, float)
+        self.v_ff = np.ascontiguousarray(v_ff, float)
+        n = len(self.q2_ref)
+        if self.q2dot_ref.shape != (n, 2) or self.v_ff.shape != (n, 2):
+            raise ValueError("q2_ref, q2dot_ref, v_ff: must all have shape (n, 2)")
+        if supply_voltage_v is not None and not (np.isfinite(supply_voltage_v) and supply_voltage_v > 0):
+            raise ValueError(f"supply_voltage_v: must be a positive finite number or None, got {supply_voltage_v}")
+        self.supply_voltage_v = supply_voltage_v
+        self.n_ticks = n
+        # python floats and lists for the scalar hot path (no numpy dispatch per tick)
+        self._k = [float(x) for x in K.ravel()]
+        self._ref = np.hstack([self.q2_ref, self.q2dot_ref, self.v_ff]).tolist()
+        self._vmax = float(supply_voltage_v) if supply_voltage_v is not None else None
+
+    def voltage(self, k: int, q_r: float, q_l: float, w_r: float, w_l: float) -> tuple[float, float]:
+        """Commanded voltages ``(V_r, V_l)`` [V] at tick ``k`` from measured angles and rates."""
+        qr_d, ql_d, wr_d, wl_d, ffr, ffl = self._ref[k]
+        e0, e1, e2, e3 = qr_d - q_r, ql_d - q_l, wr_d - w_r, wl_d - w_l
+        k00, k01, k02, k03, k10, k11, k12, k13 = self._k
+        vr = ffr + k00 * e0 + k01 * e1 + k02 * e2 + k03 * e3
+        vl = ffl + k10 * e0 + k11 * e1 + k12 * e2 + k13 * e3
+        vmax = self._vmax
+        if vmax is not None:
+            vr = vmax if vr > vmax else (-vmax if vr < -vmax else vr)
+            vl = vmax if vl > vmax else (-vmax if vl < -vmax else vl)
+        return vr, vl
+
+    def feedback(self, q2: np.ndarray, q2dot: np.ndarray, ticks: np.ndarray | None = None) -> np.ndarray:
+        """``V_fb = K eta`` [V] (before saturation) for measured ``q2``, ``q2'`` of shape (n, 2)."""
+        sl = slice(None) if ticks is None else ticks
+        eta = np.hstack([self.q2_ref[sl] - q2, self.q2dot_ref[sl] - q2dot])
+        return eta @ self.K.T

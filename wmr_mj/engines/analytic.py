@@ -1,0 +1,118 @@
+"""Analytic engine: the reduced model (eq. 19) and the kinematics (eq. 16) in closed loop.
+
+Per control period the voltage is held (zero-order hold) and the wheel states
+``(q2, q2')`` advance by classical RK4 over ``control_period / physics_timestep`` substeps.
+``C_R`` depends on ``q2'`` only, so the wheel loop does not need the pose: the pose is
+integrated after the loop, vectorised, and exactly in the heading
+(``phi = phi_0 + h ((theta_r - theta_l) - (theta_r0 - theta_l0))``) and by cubic Hermite
+quadrature of the axle velocity ``v (cos phi, sin phi)`` over each control period
+(error O(T_c^5)); the COM is then ``S = O1 + d (cos phi, sin phi)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..closed_loop import ClosedLoopSetup
+from ..timeseries import TimeSeries
+from .base import Progress
+
+__all__ = ["AnalyticEngine", "integrate_pose"]
+
+_DIVERGED_RATE = 1.0e4  # rad/s: a wheel this fast means the loop went unstable
+
+
+def integrate_pose(setup: ClosedLoopSetup, q2: np.ndarray, q2dot: np.ndarray, acc_start: np.ndarray,
+                   acc_end: np.ndarray) -> np.ndarray:
+    """COM pose at the ticks from wheel angles/rates at the ticks and the wheel accelerations
+    at the start and the end of each control period (shape (n-1, 2)) [rad/s^2]."""
+    p = setup.params
+    h, r, d = p.h, p.r_m, p.d_m
+    x0, y0, phi0 = setup.initial_pose
+    phi = phi0 + h * ((q2[:, 0] - q2[:, 1]) - (q2[0, 0] - q2[0, 1]))
+    v = 0.5 * r * (q2dot[:, 0] + q2dot[:, 1])
+    w = h * (q2dot[:, 0] - q2dot[:, 1])
+    c, s = np.cos(phi), np.sin(phi)
+    fx, fy = v * c, v * s
+    vdot_a = 0.5 * r * (acc_start[:, 0] + acc_start[:, 1])
+    vdot_b = 0.5 * r * (acc_end[:, 0] + acc_end[:, 1])
+    dfx_a = vdot_a * c[:-1] - v[:-1] * w[:-1] * s[:-1]
+    dfy_a = vdot_a * s[:-1] + v[:-1] * w[:-1] * c[:-1]
+    dfx_b = vdot_b * c[1:] - v[1:] * w[1:] * s[1:]
+    dfy_b = vdot_b * s[1:] + v[1:] * w[1:] * c[1:]
+    dt = np.diff(setup.ticks.t[: len(q2)])
+    ix = 0.5 * dt * (fx[:-1] + fx[1:]) + dt**2 / 12.0 * (dfx_a - dfx_b)
+    iy = 0.5 * dt * (fy[:-1] + fy[1:]) + dt**2 / 12.0 * (dfy_a - dfy_b)
+    xa = (x0 - d * math.cos(phi0)) + np.concatenate([[0.0], np.cumsum(ix)])
+    ya = (y0 - d * math.sin(phi0)) + np.concatenate([[0.0], np.cumsum(iy)])
+    return np.column_stack([xa + d * c, ya + d * s, phi])
+
+
+class AnalyticEngine:
+    """Closed loop of the reduced model; see the module docstring."""
+
+    name = "analytic"
+
+    def run(self, setup: ClosedLoopSetup, progress: Progress | None = None) -> TimeSeries:
+        n = setup.n_ticks
+        ctrl = setup.controller
+        model = setup.model
+        Minv = np.linalg.inv(model.M_R)
+        m00, m01, m10, m11 = (float(x) for x in Minv.ravel())
+        C = model.scalar_C_R()
+        nsub = setup.substeps
+        hs = setup.control_period_s / nsub
+        h2, h6 = 0.5 * hs, hs / 6.0
+        qr, ql = (float(x) for x in setup.initial_q2)
+        wr, wl = (float(x) for x in setup.initial_q2dot)
+        rec = [None] * (n + 1)
+        every = max(1, n // 100)
+        completed, k_done, reason = True, n, ""
+        try:
+            for k in range(n + 1):
+                vr, vl = ctrl.voltage(k, qr, ql, wr, wl)
+                rec[k] = (qr, ql, wr, wl, vr, vl)
+                if k == n:
+                    break
+                for _ in range(nsub):
+                    cr, cl = C(wr, wl)
+                    a1r = m00 * (vr - cr) + m01 * (vl - cl); a1l = m10 * (vr - cr) + m11 * (vl - cl)
+                    br, bl = wr + h2 * a1r, wl + h2 * a1l
+                    cr, cl = C(br, bl)
+                    a2r = m00 * (vr - cr) + m01 * (vl - cl); a2l = m10 * (vr - cr) + m11 * (vl - cl)
+                    cr_, cl_ = wr + h2 * a2r, wl + h2 * a2l
+                    cr, cl = C(cr_, cl_)
+                    a3r = m00 * (vr - cr) + m01 * (vl - cl); a3l = m10 * (vr - cr) + m11 * (vl - cl)
+                    dr, dl = wr + hs * a3r, wl + hs * a3l
+                    cr, cl = C(dr, dl)
+                    a4r = m00 * (vr - cr) + m01 * (vl - cl); a4l = m10 * (vr - cr) + m11 * (vl - cl)
+                    qr += h6 * (wr + 2.0 * br + 2.0 * cr_ + dr)
+                    ql += h6 * (wl + 2.0 * bl + 2.0 * cl_ + dl)
+                    wr += h6 * (a1r + 2.0 * a2r + 2.0 * a3r + a4r)
+                    wl += h6 * (a1l + 2.0 * a2l + 2.0 * a3l + a4l)
+                if not (abs(wr) < _DIVERGED_RATE and abs(wl) < _DIVERGED_RATE):
+                    completed, k_done, reason = False, k, "diverged"
+                    break
+                if progress is not None and k % every == 0:
+                    progress(k / n)
+        except KeyboardInterrupt:
+            completed, reason = False, "interrupted"
+            k_done = next((i for i in range(n + 1) if rec[i] is None), n + 1) - 1
+        if progress is not None:
+            progress(1.0)
+        rows = np.array(rec[: k_done + 1], dtype=float)
+        q2, q2dot, volt = rows[:, 0:2], rows[:, 2:4], rows[:, 4:6]
+        m = len(rows)
+        acc_start = model.wheel_acceleration(q2dot[:-1], volt[:-1])
+        acc_end = model.wheel_acceleration(q2dot[1:], volt[:-1])
+        pose = integrate_pose(setup, q2, q2dot, acc_start, acc_end)
+        tk = setup.ticks
+        ts = TimeSeries(
+            engine=self.name, t=tk.t[:m].copy(), ref_pose=tk.pose[:m], pose=pose, q2_ref=tk.q2[:m], q2=q2,
+            q2dot_ref=tk.q2dot[:m], q2dot=q2dot, voltage=volt, voltage_ff=ctrl.v_ff[:m].copy(),
+            voltage_fb=ctrl.feedback(q2, q2dot, slice(0, m)), completed=completed,
+            info={"stop_reason": reason} if reason else {},
+        )
+        return ts

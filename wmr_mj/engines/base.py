@@ -1,0 +1,27 @@
+"""The engine interface shared by the analytic and the MuJoCo engine."""
+
+from __future__ import annotations
+
+from typing import Callable, Protocol
+
+from ..closed_loop import ClosedLoopSetup
+from ..timeseries import TimeSeries
+
+__all__ = ["Engine", "Progress"]
+
+#: Called now and then with the fraction of the run done (0..1).
+Progress = Callable[[float], None]
+
+
+class Engine(Protocol):
+    """A plant stepped under the controller of a :class:`ClosedLoopSetup`.
+
+    ``run`` holds each voltage over one control period (zero-order hold), returns one
+    row per control tick, and on ``KeyboardInterrupt`` or divergence returns the rows that
+    ran with ``completed=False`` (the caller decides whether to re-raise).
+    """
+
+    name: str
+
+    def run(self, setup: ClosedLoopSetup, progress: Progress | None = None) -> TimeSeries:  # pragma: no cover
+        ...

@@ -1,0 +1,335 @@
+"""Scenario files (TOML): reading with :mod:`tomllib` and validation.
+
+Every key is declared in :data:`SECTIONS` with its type and its constraint. Unknown keys,
+wrong types, NaN or inf, non-positive durations or periods, an unstable ``F``, a ``Q0``
+whose symmetric part is not negative definite, and a missing file raise
+:class:`~wmr_mj.errors.ConfigError` with a one-line message naming the key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from .errors import ConfigError
+from .params import RobotParams
+from .reduced_model import VARIANTS
+from .references import SHAPES
+
+__all__ = ["Scenario", "load_scenario", "SECTIONS", "packaged_scenario", "DEFAULT_SCENARIO"]
+
+DEFAULT_SCENARIO = "paper_circle"
+
+
+# ---------------------------------------------------------------- value checkers
+def _num(key: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ConfigError(f"{key}: must be a number, got {type(v).__name__} {v!r}")
+    if not math.isfinite(v):
+        raise ConfigError(f"{key}: must be finite, got {v!r}")
+    return float(v)
+
+
+def real(key, v):
+    return _num(key, v)
+
+
+def positive(key, v):
+    x = _num(key, v)
+    if x <= 0:
+        raise ConfigError(f"{key}: must be > 0, got {v!r}")
+    return x
+
+
+def nonneg(key, v):
+    x = _num(key, v)
+    if x < 0:
+        raise ConfigError(f"{key}: must be >= 0, got {v!r}")
+    return x
+
+
+def pos_int(key, v):
+    if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        raise ConfigError(f"{key}: must be a whole number >= 1, got {v!r}")
+    return int(v)
+
+
+def boolean(key, v):
+    if not isinstance(v, bool):
+        raise ConfigError(f"{key}: must be true or false, got {v!r}")
+    return v
+
+
+def text(key, v):
+    if not isinstance(v, str):
+        raise ConfigError(f"{key}: must be a string, got {type(v).__name__}")
+    return v
+
+
+def choice(*allowed: str) -> Callable[[str, Any], str]:
+    def check(key, v):
+        if not isinstance(v, str) or v not in allowed:
+            raise ConfigError(f"{key}: must be one of {', '.join(repr(a) for a in allowed)}, got {v!r}")
+        return v
+
+    return check
+
+
+def matrix(rows: int, cols: int) -> Callable[[str, Any], np.ndarray]:
+    def check(key, v):
+        if (not isinstance(v, list) or len(v) != rows
+                or any(not isinstance(r, list) or len(r) != cols for r in v)):
+            raise ConfigError(f"{key}: must be a {rows}x{cols} matrix (a list of {rows} lists of {cols} numbers)")
+        return np.array([[_num(f"{key}[{i}][{j}]", x) for j, x in enumerate(r)] for i, r in enumerate(v)])
+
+    return check
+
+
+def positive_or(*words: str) -> Callable[[str, Any], Any]:
+    def check(key, v):
+        if isinstance(v, str):
+            if v in words:
+                return v
+            raise ConfigError(f"{key}: must be a positive number or one of {', '.join(repr(w) for w in words)}, got {v!r}")
+        return positive(key, v)
+
+    return check
+
+
+@dataclass(frozen=True)
+class Key:
+    """Declaration of one scenario key: its checker and default (``None``: optional, no default)."""
+
+    check: Callable[[str, Any], Any]
+    default: Any = None
+    doc: str = ""
+
+
+_robot_fields = {f.name: Key(positive if f.name not in ("d_m", "delta_m") else real, f.default, "RobotParams field")
+                 for f in dataclasses.fields(RobotParams)}
+
+_shape_keys: dict[str, dict[str, Key]] = {}
+for _name, _cls in SHAPES.items():
+    ks = {}
+    for f in dataclasses.fields(_cls):
+        if f.name == "direction":
+            ks[f.name] = Key(choice("clockwise", "counterclockwise"), f.default)
+        elif f.name.endswith(("_s", "radius_m", "semi_axis_x_m", "semi_axis_y_m", "amplitude_x_m", "amplitude_y_m", "speed_mps")):
+            ks[f.name] = Key(positive, f.default)
+        else:
+            ks[f.name] = Key(real, f.default)
+    _shape_keys[_name] = ks
+
+#: Every section and key a scenario may hold.
+SECTIONS: dict[str, dict[str, Key]] = {
+    "": {
+        "name": Key(text, None, "scenario name"),
+        "description": Key(text, "", "free text"),
+    },
+    "robot": _robot_fields,
+    "model": {
+        "variant": Key(choice(*VARIANTS), "corrected", "reduced model used by the analytic engine"),
+    },
+    "reference": {
+        "shape": Key(choice(*SHAPES), "circle"),
+        "given_heading": Key(choice("paper", "none"), "none", "check the paper's printed heading"),
+        "warmup_s": Key(positive, 10.0, "heading integration starts this long before t = 0"),
+        # shape parameters are checked against the chosen shape below
+        **{k: Key(lambda key, v: v) for ks in _shape_keys.values() for k in ks},
+    },
+    "simulation": {
+        "duration_s": Key(positive, 50.0),
+        "control_period_s": Key(positive, 0.0005),
+        "physics_timestep_s": Key(positive, 0.0005),
+        "initial_offset_x_m": Key(real, 0.0),
+        "initial_offset_y_m": Key(real, 0.0),
+        "initial_offset_phi_rad": Key(real, 0.0),
+    },
+    "design": {
+        "F": Key(matrix(2, 2), [[-17.0, 0.8], [-10.0, -12.0]]),
+        "Q0": Key(matrix(2, 2), [[-20.0, 15.0], [13.0, -20.0]]),
+        "R": Key(matrix(2, 2), [[1.0, 0.0], [0.0, 1.0]]),
+        "gamma": Key(positive_or("computed"), "computed"),
+        "gamma_factor": Key(positive, 1.05),
+        "n_points": Key(pos_int, 500),
+        "model_variant": Key(choice(*VARIANTS, "same"), "same", "model the design linearises"),
+    },
+    "controller": {
+        "feedforward": Key(choice("linearised", "inverse_dynamics"), "linearised"),
+        "supply_voltage_v": Key(positive, None, "saturation; omit for unlimited"),
+    },
+    "paper": {
+        "W": Key(matrix(4, 4), None),
+        "K": Key(matrix(2, 4), None),
+        "gamma": Key(positive, None),
+        "max_abs_ex_m": Key(positive, None),
+        "max_abs_ey_m": Key(positive, None),
+        "max_dist_m": Key(positive, None),
+    },
+    "mujoco": {},
+    "recording": {},
+}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario.
+
+    Attributes
+    ----------
+    name : str
+    path : Path or None
+        File it was read from.
+    text : str
+        The file's text (recorded with every run).
+    robot : RobotParams
+    model_variant : str
+    reference, simulation, design, controller, paper, mujoco, recording : dict
+        Validated sections with defaults filled in.
+    """
+
+    name: str
+    path: Path | None
+    text: str
+    robot: RobotParams
+    model_variant: str
+    reference: dict
+    simulation: dict
+    design: dict
+    controller: dict
+    paper: dict
+    mujoco: dict
+    recording: dict
+    description: str = ""
+
+    @property
+    def design_variant(self) -> str:
+        v = self.design["model_variant"]
+        return self.model_variant if v == "same" else v
+
+    @property
+    def shape_kwargs(self) -> dict:
+        keys = _shape_keys[self.reference["shape"]]
+        return {k: self.reference[k] for k in keys if k in self.reference}
+
+    def with_overrides(self, **sections: dict) -> "Scenario":
+        """A copy with some keys of some sections replaced (validated like the file)."""
+        raw = tomllib.loads(self.text) if self.text else {}
+        for sec, vals in sections.items():
+            raw.setdefault(sec, {}).update(vals)
+        return _validate(raw, self.path, self.text)
+
+
+def _check_section(sec: str, raw: dict) -> dict:
+    spec = SECTIONS[sec]
+    prefix = f"{sec}." if sec else ""
+    out = {}
+    for k, v in raw.items():
+        if sec == "" and k in SECTIONS:
+            continue
+        if k not in spec:
+            allowed = ", ".join(sorted(spec)) or "(none)"
+            where = f"[{sec}]" if sec else "the top level"
+            raise ConfigError(f"{prefix}{k}: unknown key in {where}; allowed: {allowed}")
+        out[k] = spec[k].check(prefix + k, v)
+    for k, key in spec.items():
+        if k not in out and key.default is not None:
+            out[k] = np.array(key.default) if isinstance(key.default, list) else key.default
+    return out
+
+
+def _validate(raw: dict, path: Path | None, text_: str) -> Scenario:
+    for k, v in raw.items():
+        if k in SECTIONS and k != "":
+            if not isinstance(v, dict):
+                raise ConfigError(f"{k}: must be a table [{k}], got {type(v).__name__}")
+        elif k not in SECTIONS[""]:
+            raise ConfigError(f"{k}: unknown key at the top level; allowed: {', '.join(sorted(set(SECTIONS) - {''} | set(SECTIONS[''])))}")
+    sections = {s: _check_section(s, raw.get(s, {}) if s else raw) for s in SECTIONS}
+    top = sections[""]
+    name = top.get("name") or (path.stem if path else "scenario")
+
+    robot_over = {k: v for k, v in raw.get("robot", {}).items()}
+    robot = RobotParams().with_overrides(robot_over) if robot_over else RobotParams()
+
+    # reference: shape parameters must belong to the chosen shape
+    ref = sections["reference"]
+    shape = ref["shape"]
+    allowed = _shape_keys[shape]
+    for k in raw.get("reference", {}):
+        if k in ("shape", "given_heading", "warmup_s"):
+            continue
+        if k not in allowed:
+            raise ConfigError(f"reference.{k}: not a parameter of shape {shape!r}; allowed: {', '.join(allowed)}")
+        ref[k] = allowed[k].check(f"reference.{k}", raw["reference"][k])
+    for k in list(ref):
+        if k not in allowed and k not in ("shape", "given_heading", "warmup_s"):
+            del ref[k]
+    if ref["given_heading"] == "paper" and shape not in ("circle", "ellipse"):
+        raise ConfigError(f"reference.given_heading: 'paper' exists only for circle and ellipse, not {shape!r}")
+
+    sim = sections["simulation"]
+    ratio = sim["control_period_s"] / sim["physics_timestep_s"]
+    if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
+        raise ConfigError(
+            f"simulation.control_period_s: must be a whole multiple of simulation.physics_timestep_s "
+            f"({sim['control_period_s']} / {sim['physics_timestep_s']} = {ratio:.6g})")
+    if sim["control_period_s"] > sim["duration_s"]:
+        raise ConfigError("simulation.control_period_s: must not exceed simulation.duration_s")
+
+    des = sections["design"]
+    eF = np.linalg.eigvals(des["F"])
+    if np.max(eF.real) >= 0:
+        raise ConfigError(f"design.F: must be Hurwitz (all eigenvalues with negative real part), eigenvalues {np.round(eF, 4).tolist()}")
+    eQ = np.linalg.eigvalsh(0.5 * (des["Q0"] + des["Q0"].T))
+    if np.max(eQ) >= 0:
+        raise ConfigError(f"design.Q0: its symmetric part must be negative definite, eigenvalues {np.round(eQ, 4).tolist()}")
+    R = des["R"]
+    if np.max(np.abs(R - R.T)) > 0 or np.min(np.linalg.eigvalsh(R)) <= 0:
+        raise ConfigError("design.R: must be symmetric positive definite")
+    if des["gamma_factor"] <= 1.0:
+        raise ConfigError(f"design.gamma_factor: must be > 1, got {des['gamma_factor']}")
+
+    return Scenario(
+        name=name, path=path, text=text_, robot=robot, model_variant=sections["model"]["variant"],
+        reference=ref, simulation=sim, design=des, controller=sections["controller"], paper=sections["paper"],
+        mujoco=sections["mujoco"], recording=sections["recording"], description=top.get("description", ""),
+    )
+
+
+def packaged_scenario(name: str) -> Path:
+    """Path of a scenario shipped inside the installed package (``paper_circle``, ...)."""
+    res = resources.files("wmr_mj.scenarios").joinpath(f"{name}.toml")
+    return Path(str(res))
+
+
+def load_scenario(path: str | Path | None = None) -> Scenario:
+    """Read and validate a scenario file; ``None`` gives the packaged default (paper circle).
+
+    A bare name such as ``paper_ellipse`` that is not a file is looked up among the packaged scenarios.
+    """
+    if path is None:
+        p = packaged_scenario(DEFAULT_SCENARIO)
+    else:
+        p = Path(path)
+        if not p.exists() and p.suffix == "" and packaged_scenario(str(path)).exists():
+            p = packaged_scenario(str(path))
+    if not p.exists():
+        raise ConfigError(f"SCENARIO: file not found: {p}")
+    if p.is_dir():
+        raise ConfigError(f"SCENARIO: {p} is a directory, expected a .toml file")
+    try:
+        text_ = p.read_text(encoding="utf-8")
+        raw = tomllib.loads(text_)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"SCENARIO: {p} is not valid TOML: {e}") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"SCENARIO: cannot read {p}: {e}") from None
+    return _validate(raw, p, text_)

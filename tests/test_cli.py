@@ -1,0 +1,126 @@
+"""The command line: JSON contracts, outputs, and one-line errors with exit code 2 for bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wmr_mj.cli import main
+from wmr_mj.metrics import METRIC_KEYS
+
+REPO = Path(__file__).resolve().parents[1]
+CIRCLE = REPO / "scenarios" / "paper_circle.toml"
+
+
+def _write(tmp_path, body: str, name="s.toml") -> Path:
+    p = tmp_path / name
+    p.write_text(body)
+    return p
+
+
+SHORT = """
+name = "short"
+[reference]
+shape = "circle"
+[simulation]
+duration_s = 1.0
+"""
+
+
+def test_design_json_contract(capsys):
+    assert main(["design", str(CIRCLE), "--json"]) == 0
+    js = json.loads(capsys.readouterr().out)
+    for k in ("F", "Q0", "R", "W", "gamma", "K", "certificate", "paper"):
+        assert k in js
+    for k in ("max_eig", "certified", "n_points"):
+        assert k in js["certificate"]
+    assert js["certificate"]["certified"] is True and js["certificate"]["n_points"] == 500
+    assert js["paper"]["K_max_rel_diff"] < 5e-4
+    assert js["paper"]["certificate"]["paper_as_printed"]["certified"] is False
+    assert np.allclose(np.array(js["W"]), np.array(js["W"]).T)
+
+
+def test_run_json_contract_and_metrics_file(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", str(CIRCLE), "--engine", "analytic", "--out", str(out), "--json", "--no-mcap", "--no-rrd"]) == 0
+    js = json.loads(capsys.readouterr().out)
+    assert js["scenario"] == "paper_circle" and js["engine"] == "analytic"
+    assert set(METRIC_KEYS) <= set(js["metrics"])
+    assert js["metrics"]["max_dist_m"] < 0.0115
+    assert Path(js["artifacts"]["metrics"]).exists()
+    on_disk = json.loads((out / "metrics.json").read_text())
+    assert on_disk["metrics"]["max_dist_m"] == js["metrics"]["max_dist_m"]
+    # an existing output folder is not overwritten without --force
+    rc = main(["run", str(CIRCLE), "--out", str(out), "--json"])
+    assert rc == 2
+    assert "--force" in capsys.readouterr().err
+
+
+def test_run_without_scenario_from_any_directory(tmp_path):
+    """The packaged default scenario works from a directory without scenarios/."""
+    r = subprocess.run([sys.executable, "-m", "wmr_mj.cli", "run", "--out", str(tmp_path / "o"), "--json",
+                        "--no-mcap", "--no-rrd"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    js = json.loads(r.stdout)
+    assert js["scenario"] == "paper_circle"
+    assert js["metrics"]["sim_time_s"] == pytest.approx(50.0)
+
+
+BAD = {
+    "unknown_top": ("bogus = 1\n", "bogus"),
+    "unknown_section_key": ("[simulation]\nduration = 5.0\n", "simulation.duration"),
+    "wrong_type": ('[simulation]\nduration_s = "long"\n', "simulation.duration_s"),
+    "nan": ("[simulation]\nduration_s = nan\n", "simulation.duration_s"),
+    "inf": ("[controller]\nsupply_voltage_v = inf\n", "controller.supply_voltage_v"),
+    "negative_duration": ("[simulation]\nduration_s = -1.0\n", "simulation.duration_s"),
+    "zero_period": ("[simulation]\ncontrol_period_s = 0.0\n", "simulation.control_period_s"),
+    "period_not_multiple": ("[simulation]\ncontrol_period_s = 0.0007\nphysics_timestep_s = 0.0005\n",
+                            "simulation.control_period_s"),
+    "unstable_F": ("[design]\nF = [[1.0, 0.0], [0.0, -1.0]]\n", "design.F"),
+    "Q0_not_negative": ("[design]\nQ0 = [[1.0, 0.0], [0.0, -1.0]]\n", "design.Q0"),
+    "F_shape": ("[design]\nF = [[1.0, 0.0]]\n", "design.F"),
+    "negative_gamma": ("[design]\ngamma = -3.0\n", "design.gamma"),
+    "gamma_word": ('[design]\ngamma = "big"\n', "design.gamma"),
+    "gamma_factor": ("[design]\ngamma_factor = 0.5\n", "design.gamma_factor"),
+    "unknown_shape": ('[reference]\nshape = "spiral"\n', "reference.shape"),
+    "wrong_shape_key": ('[reference]\nshape = "line"\nradius_m = 3.0\n', "reference.radius_m"),
+    "negative_mass": ("[robot]\nm_p_kg = -3.0\n", "robot.m_p_kg"),
+    "unknown_robot_key": ("[robot]\nmass = 3.0\n", "robot.mass"),
+    "variant": ('[model]\nvariant = "exact"\n', "model.variant"),
+    "section_not_table": ("simulation = 3\n", "simulation"),
+    "bad_toml": ("[simulation\n", "not valid TOML"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_scenarios_give_one_line_error(case, tmp_path, capsys):
+    body, needle = BAD[case]
+    p = _write(tmp_path, body)
+    rc = main(["design", str(p)])
+    err = capsys.readouterr().err
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("wmr-mj: error: ")
+    assert needle in lines[0]
+    assert "Traceback" not in err
+
+
+def test_errors_through_the_console_entry_point_have_no_traceback(tmp_path):
+    for args in (["run", str(tmp_path / "missing.toml")], ["run", "--engine", "warp"], ["design"],
+                 ["run", str(CIRCLE), "--log-rate-hz", "-5", "--out", str(tmp_path / "x")]):
+        r = subprocess.run([sys.executable, "-m", "wmr_mj.cli", *args], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2, (args, r.stderr)
+        assert "Traceback" not in r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_short_scenario_runs_and_prints_table(tmp_path, capsys):
+    p = _write(tmp_path, SHORT)
+    assert main(["run", str(p), "--out", str(tmp_path / "o"), "--no-mcap", "--no-rrd"]) == 0
+    out = capsys.readouterr().out
+    assert "max distance error" in out and "analytic" in out

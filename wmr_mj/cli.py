@@ -127,6 +127,7 @@ def design_json(scenario) -> dict:
         paper["K_from_W"] = rep.paper_K_from_W
         paper["certificate"] = {k: cert(c) for k, c in rep.certificates["paper"].items()}
         paper["Q0_reproducing_W"] = rep.Q0_reproducing_paper_W
+        paper["gamma_i_range_by_model"] = {k: list(v) for k, v in rep.paper_gamma_i_by_model.items()}
     out["paper"] = paper
     return _jsonable(out)
 
@@ -154,6 +155,9 @@ def cmd_design(args) -> int:
         print(f"  {row}   {_fmt_matrix(p['K'], 11, 3)[i] if 'K' in p else ''}")
     if "K_max_rel_diff" in p:
         print(f"K: largest relative difference from the paper's {p['K_max_rel_diff'] * 100:.4f} %")
+    for model, (lo, hi) in js["gamma_i_range_by_model"].items():
+        pr = p.get("gamma_i_range_by_model", {}).get(model)
+        print(f"  gamma_i on {model:17s}: ours {lo:9.3f} .. {hi:9.3f}" + (f"   paper W: {pr[0]:9.3f} .. {pr[1]:9.3f}" if pr else ""))
     print("certificate: max eig of W Acl^T + Acl W over the nominal points (negative = certified)")
     for who, certs in (("ours", js["certificate"]["by_model"]), ("paper W, gamma", p.get("certificate", {}))):
         for model, c in certs.items():

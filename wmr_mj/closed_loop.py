@@ -44,6 +44,8 @@ class DesignReport:
         paper's printed W and gamma when the scenario gives them.
     gamma_i_by_model : dict
         Range of ``gamma_i`` for our W on each model variant.
+    paper_gamma_i_by_model : dict
+        Range of ``gamma_i`` for the paper's printed W on each model variant (empty without it).
     paper_K_from_W : ndarray or None
         ``gamma/2 B^T W^{-1}`` from the paper's printed W and gamma.
     Q0_reproducing_paper_W : ndarray or None
@@ -55,6 +57,7 @@ class DesignReport:
     certificate: Certificate
     certificates: dict
     gamma_i_by_model: dict
+    paper_gamma_i_by_model: dict
     paper_K_from_W: np.ndarray | None
     Q0_reproducing_paper_W: np.ndarray | None
 
@@ -97,15 +100,19 @@ def design_for(scenario: Scenario, reference: Reference | None = None) -> Design
     paper = scenario.paper
     Kp = None
     Q0p = None
+    paper_range = {}
     if "W" in paper and "gamma" in paper:
         Wp = paper["W"]
         Kp = gain_from_W(Wp, paper["gamma"], design.B)
         for v, nom in nominal_by.items():
             certs["paper"][v] = certify(Wp, Kp, list(nom.A), list(nom.B))
+            gi = gamma_bounds(Wp, list(nom.A), list(nom.E), 2)
+            paper_range[v] = (float(gi.min()), float(gi.max()))
         W1 = Wp[:2, :2]
         Q0p = des["F"] @ W1 + W1 @ des["F"].T
     return DesignReport(design=design, nominal=nominal, certificate=certs["ours"][scenario.design_variant],
-                        certificates=certs, gamma_i_by_model=gamma_range, paper_K_from_W=Kp,
+                        certificates=certs, gamma_i_by_model=gamma_range, paper_gamma_i_by_model=paper_range,
+                        paper_K_from_W=Kp,
                         Q0_reproducing_paper_W=Q0p)
 
 

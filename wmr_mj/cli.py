@@ -302,8 +302,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="model-vs-physics cross-check: structural, open loop, closed loop")
     p.add_argument("scenario")
     p.add_argument("--json", action="store_true")
-    p.add_argument("--out", metavar="DIR", help="write figures and tables here")
-    p.add_argument("--force", action="store_true")
+    p.add_argument("--out", metavar="DIR", help="write compare.json and PNG figures here")
+    p.add_argument("--force", action="store_true", help="write into an output folder that already holds files")
+    p.add_argument("--sweep", action="store_true", help="also sweep the contact settings (open loop)")
     p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("inspect", help="channels, metadata and recomputed metrics of a run.mcap")

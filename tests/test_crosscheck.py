@@ -1,0 +1,57 @@
+"""Model against physics: MuJoCo's mass matrix and bias forces projected on the constraint, and a
+short open-loop run of both engines (issue: model-vs-physics cross-check)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wmr_mj.open_loop_check import run_open_loop
+from wmr_mj.reduced_model import ReducedModel
+from wmr_mj.structural_check import structural_check
+
+mujoco = pytest.importorskip("mujoco")
+
+
+@pytest.fixture(scope="module")
+def ball_model(circle_scenario):
+    from wmr_mj.mujoco_model import build_model
+
+    return build_model(circle_scenario)
+
+
+def test_structural_corrected_model_equals_mujoco(ball_model, circle_scenario):
+    r = structural_check(ball_model, circle_scenario.robot, ReducedModel(circle_scenario.robot, "corrected"),
+                         n_states=1000)
+    assert r.n_states == 1000
+    assert r.max_rel_err_mass <= 1e-6
+    assert r.max_rel_err_bias <= 1e-6
+    # the states cover the paper's speeds and beyond
+    assert r.speed_rad_s.max() > 20 and r.turn_rate_rad_s.max() > 5
+
+
+def test_structural_printed_model_fails(ball_model, circle_scenario):
+    r = structural_check(ball_model, circle_scenario.robot, ReducedModel(circle_scenario.robot, "paper_as_printed"),
+                         n_states=1000)
+    assert r.max_rel_err_mass <= 1e-6  # the printed inertia matrix is right
+    assert r.max_rel_err_bias > 0.5  # the printed C is not
+    bins = r.by_speed()
+    assert all(b["max_rel_err_bias"] > 0.1 for b in bins if b["n"] > 10)
+
+
+def test_structural_check_detects_a_wrong_plant(circle_scenario):
+    """A platform 10 % heavier in MuJoCo than in the parameters must fail the check."""
+    from wmr_mj.mujoco_model import build_model
+
+    sc = circle_scenario.with_overrides(mujoco={"bodies": {"chassis": {"mass_kg": 1.1 * circle_scenario.robot.m_p_kg}}})
+    r = structural_check(build_model(sc), sc.robot, ReducedModel(sc.robot), n_states=50)
+    assert r.max_rel_err_mass > 1e-2
+
+
+@pytest.mark.parametrize("profile", ["paper_circle_ff", "chirp", "step_turn"])
+def test_open_loop_agreement_at_default_contact_settings(profile, circle_setup):
+    diff, a, m = run_open_loop(circle_setup, profile, duration_s=5.0)
+    assert m.completed and a.completed and len(m) == len(a) == 10001
+    assert diff.wheel_rate_rms_diff <= 0.01 * diff.wheel_rate_peak
+    assert diff.pose_drift_m < 0.02
+    assert abs(diff.heading_drift_rad) < 0.01

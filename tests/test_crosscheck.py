@@ -48,10 +48,34 @@ def test_structural_check_detects_a_wrong_plant(circle_scenario):
     assert r.max_rel_err_mass > 1e-2
 
 
-@pytest.mark.parametrize("profile", ["paper_circle_ff", "chirp", "step_turn"])
+@pytest.mark.parametrize("profile", ["scenario_ff", "chirp", "step_turn"])
 def test_open_loop_agreement_at_default_contact_settings(profile, circle_setup):
     diff, a, m = run_open_loop(circle_setup, profile, duration_s=5.0)
     assert m.completed and a.completed and len(m) == len(a) == 10001
     assert diff.wheel_rate_rms_diff <= 0.01 * diff.wheel_rate_peak
     assert diff.pose_drift_m < 0.02
     assert abs(diff.heading_drift_rad) < 0.01
+
+
+def test_compare_json_contract(tmp_path, capsys):
+    """`wmr-mj compare --json` on a 3 s circle: the three checks with the keys scripts rely on."""
+    import json
+
+    from wmr_mj.cli import main
+
+    sc = tmp_path / "short.toml"
+    sc.write_text('name = "short_circle"\n[reference]\nshape = "circle"\n[simulation]\nduration_s = 3.0\n'
+                  '[design]\ngamma = 498.8749\n')
+    assert main(["compare", str(sc), "--json"]) == 0
+    js = json.loads(capsys.readouterr().out)
+    s = js["structural"]
+    assert s["n_states"] == 1000 and s["max_rel_err_mass"] <= 1e-6 and s["max_rel_err_bias"] <= 1e-6
+    assert s["paper_as_printed"]["max_rel_err_bias"] > 0.5
+    for prof, r in js["open_loop"].items():
+        for k in ("wheel_rate_rms_diff", "wheel_rate_max_diff", "pose_drift_m"):
+            assert np.isfinite(r[k]), (prof, k)
+        assert r["duration_s"] == pytest.approx(3.0)
+    cl = js["closed_loop"]
+    assert cl["analytic"]["max_dist_m"] < 1e-3
+    assert cl["mujoco"]["completed"] and cl["mujoco"]["max_dist_m"] < 0.05
+    assert "max_odometry_drift_m" in cl["physics_added"]

@@ -271,6 +271,12 @@ def cmd_inspect(args) -> int:
     return impl(args)
 
 
+def cmd_report(args) -> int:
+    from .validation_report import cmd_report as impl
+
+    return impl(args)
+
+
 def cmd_bench(args) -> int:
     try:
         from .bench import cmd_bench as impl
@@ -306,6 +312,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="write into an output folder that already holds files")
     p.add_argument("--sweep", action="store_true", help="also sweep the contact settings (open loop)")
     p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("report", help="generate docs/validation.md from fresh runs of the paper scenarios")
+    p.add_argument("--out", metavar="FILE", default="docs/validation.md")
+    p.add_argument("--figures", metavar="DIR", help="also write PNG figures here (needs matplotlib)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing report")
+    p.add_argument("--json", action="store_true", help="no progress messages")
+    p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("inspect", help="channels, metadata and recomputed metrics of a run.mcap")
     p.add_argument("file", help="a .mcap file written by 'wmr-mj run'")

@@ -78,7 +78,7 @@ def open_loop_section(setup: ClosedLoopSetup, duration_s: float, keep_series: bo
     return table, series
 
 
-def contact_sweep(sc: Scenario, duration_s: float, profiles=("paper_circle_ff", "chirp")) -> dict:
+def contact_sweep(sc: Scenario, duration_s: float, profiles=("scenario_ff", "chirp")) -> dict:
     """Open-loop differences for each contact setting of :data:`SWEEP`."""
     from .open_loop_check import run_open_loop
 

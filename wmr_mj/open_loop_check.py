@@ -27,7 +27,7 @@ PROFILES = {
     "step_turn": ("12 V right, 4 V left from rest: run-up into a left turn", False),
     "ramp": ("0 -> 24 V right and 0 -> 12 V left, linear over the run, from rest", False),
     "chirp": ("12 V +/- 6 V in antiphase, 0.1 -> 2 Hz, from rest: weaving", False),
-    "paper_circle_ff": ("the feedforward voltages of the scenario (eq. 28), from the reference's start", True),
+    "scenario_ff": ("the feedforward voltages of the scenario (eq. 28), from the reference's start", True),
 }
 
 
@@ -46,7 +46,7 @@ def profile_voltages(name: str, t: np.ndarray, setup: ClosedLoopSetup) -> np.nda
         ph = 2 * np.pi * (f0 * t + 0.5 * (f1 - f0) / T * t**2)
         s = 6.0 * np.sin(ph)
         return np.column_stack([12.0 + s, 12.0 - s])
-    if name == "paper_circle_ff":
+    if name == "scenario_ff":
         return setup.controller.v_ff[: len(t)].copy()
     raise ValueError(f"profile: {name!r} is not one of {', '.join(PROFILES)}")
 

@@ -124,3 +124,16 @@ def test_short_scenario_runs_and_prints_table(tmp_path, capsys):
     assert main(["run", str(p), "--out", str(tmp_path / "o"), "--no-mcap", "--no-rrd"]) == 0
     out = capsys.readouterr().out
     assert "max distance error" in out and "analytic" in out
+
+
+def test_set_overrides_are_validated_like_the_file(capsys):
+    assert main(["design", str(CIRCLE), "--json", "--set", "design.gamma=computed", "--set", "design.gamma_factor=1.1"]) == 0
+    js = json.loads(capsys.readouterr().out)
+    assert js["gamma_source"] == "computed"
+    assert js["gamma"] == pytest.approx(1.1 * js["gamma_min"])
+    assert js["certificate"]["certified"] is True
+    for bad, needle in (("design.gamma_factor=0.5", "design.gamma_factor"), ("simulation.duration_s=nan", "simulation.duration_s"),
+                        ("nosuch.key=1", "nosuch"), ("novalue", "--set")):
+        assert main(["design", str(CIRCLE), "--set", bad]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and needle in err[0]

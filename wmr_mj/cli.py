@@ -92,6 +92,19 @@ def _prepare_out_dir(out: str | None, scenario_name: str, engine: str, force: bo
     return d
 
 
+def _load(args):
+    """The scenario named on the command line with its ``--set`` overrides applied."""
+    from .overrides import apply_overrides
+    from .scenario import load_scenario
+
+    return apply_overrides(load_scenario(args.scenario), getattr(args, "set", None))
+
+
+def _add_set(p) -> None:
+    p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", default=[],
+                   help="override a scenario key (TOML value), e.g. --set design.gamma=computed; repeatable")
+
+
 # ------------------------------------------------------------------ design
 def design_json(scenario) -> dict:
     """The JSON object of ``wmr-mj design --json`` (keys F, Q0, R, W, gamma, K, certificate, paper)."""
@@ -135,7 +148,7 @@ def design_json(scenario) -> dict:
 def cmd_design(args) -> int:
     from .scenario import load_scenario
 
-    sc = load_scenario(args.scenario)
+    sc = _load(args)
     js = design_json(sc)
     if args.json:
         print(json.dumps(js, indent=2))
@@ -191,7 +204,7 @@ def cmd_run(args) -> int:
     from .closed_loop import build_closed_loop
     from .scenario import load_scenario
 
-    sc = load_scenario(args.scenario)
+    sc = _load(args)
     if args.log_rate_hz is not None and not (np.isfinite(args.log_rate_hz) and args.log_rate_hz > 0):
         raise ConfigError(f"--log-rate-hz: must be a positive number, got {args.log_rate_hz}")
     engines = ["analytic", "mujoco"] if args.engine == "both" else [args.engine]
@@ -292,6 +305,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("design", help="SQS design, certificate, and the paper's values beside ours")
     p.add_argument("scenario", help="scenario .toml (or the name of a packaged one)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_set(p)
     p.set_defaults(func=cmd_design)
 
     p = sub.add_parser("run", help="run a scenario closed-loop and write metrics and recordings")
@@ -303,6 +317,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-mcap", action="store_true", help="do not write DIR/run.mcap")
     p.add_argument("--no-rrd", action="store_true", help="do not write DIR/run.rrd")
     p.add_argument("--log-rate-hz", type=float, default=None, help="recording rate (default from the scenario, 100 Hz)")
+    _add_set(p)
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("compare", help="model-vs-physics cross-check: structural, open loop, closed loop")
@@ -311,6 +326,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="write compare.json and PNG figures here")
     p.add_argument("--force", action="store_true", help="write into an output folder that already holds files")
     p.add_argument("--sweep", action="store_true", help="also sweep the contact settings (open loop)")
+    _add_set(p)
     p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("report", help="generate docs/validation.md from fresh runs of the paper scenarios")

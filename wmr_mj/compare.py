@@ -176,7 +176,9 @@ def cmd_compare(args) -> int:
     """Entry point of ``wmr-mj compare`` (see :mod:`wmr_mj.cli`)."""
     from .cli import _prepare_out_dir, write_json_atomic
 
-    sc = load_scenario(args.scenario)
+    from .cli import _load
+
+    sc = _load(args)
     out_dir = _prepare_out_dir(args.out, sc.name, "compare", args.force) if args.out else None
     res = compare_all(sc, sweep=getattr(args, "sweep", False), keep_series=out_dir is not None)
     artifacts = {}

@@ -127,6 +127,97 @@ for _name, _cls in SHAPES.items():
             ks[f.name] = Key(real, f.default)
     _shape_keys[_name] = ks
 
+
+def choice_int(*allowed: int) -> Callable[[str, Any], int]:
+    def check(key, v):
+        if isinstance(v, bool) or v not in allowed:
+            raise ConfigError(f"{key}: must be one of {', '.join(str(a) for a in allowed)}, got {v!r}")
+        return int(v)
+
+    return check
+
+
+# ---------------------------------------------------------------- [mujoco] checkers
+def nonneg_int(key, v):
+    if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+        raise ConfigError(f"{key}: must be a whole number >= 0, got {v!r}")
+    return int(v)
+
+
+def any_int(key, v):
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise ConfigError(f"{key}: must be a whole number, got {v!r}")
+    return int(v)
+
+
+def vector(n: int, elem: Callable[[str, Any], Any] = real) -> Callable[[str, Any], list]:
+    """A list of exactly ``n`` values, each checked by ``elem``."""
+    def check(key, v):
+        if not isinstance(v, list) or len(v) != n:
+            raise ConfigError(f"{key}: must be a list of {n} numbers, got {v!r}")
+        return [elem(f"{key}[{i}]", x) for i, x in enumerate(v)]
+
+    return check
+
+
+def named_tables(fields: dict[str, Callable[[str, Any], Any]]) -> Callable[[str, Any], dict]:
+    """A table of tables ``{name: {field: value}}`` (e.g. ``[mujoco.bodies.chassis]``); names are
+    checked against the model when it is built, the fields here."""
+    def check(key, v):
+        if not isinstance(v, dict):
+            raise ConfigError(f"{key}: must be a table of tables, e.g. [{key}.chassis]")
+        out = {}
+        for name, tab in v.items():
+            if not isinstance(tab, dict):
+                raise ConfigError(f"{key}.{name}: must be a table, got {type(tab).__name__}")
+            if not tab:
+                raise ConfigError(f"{key}.{name}: empty table; allowed: {', '.join(fields)}")
+            out[name] = {}
+            for f, x in tab.items():
+                if f not in fields:
+                    raise ConfigError(f"{key}.{name}.{f}: unknown key; allowed: {', '.join(fields)}")
+                out[name][f] = fields[f](f"{key}.{name}.{f}", x)
+        return out
+
+    return check
+
+
+#: Keys of [mujoco]: the MuJoCo plant (see mjcf/README.md and wmr_mj/mujoco_model.py).
+MUJOCO_KEYS: dict[str, Key] = {
+    "castor": Key(choice("ball", "swivel"), "ball", "castor variant"),
+    "castor_x_m": Key(positive, None, "castor contact ahead of the axle [m]; default from mjcf/wmr.xml"),
+    "platform_com_height_m": Key(positive, None, "height of P above the floor [m]; default from mjcf/wmr.xml"),
+    "wheel_spin_inertia_kgm2": Key(nonneg, None, "wheel body's own spin inertia [kg m^2]; default m_w r^2 / 2, "
+                                   "the rest of I_w is joint armature"),
+    "rolling_radius": Key(choice("paper", "geometric"), "paper",
+                          "'paper': enlarge the wheel spheres by half their settled penetration so the "
+                          "rolling radius is r; 'geometric': collision radius r"),
+    "wheel_shape": Key(choice("sphere", "cylinder"), "sphere", "wheel collision geom"),
+    "wheel_width_m": Key(positive, 0.04, "width of a cylinder wheel [m]"),
+    "wheel_friction": Key(positive, 1.0, "sliding friction coefficient of the wheel contacts"),
+    "solref": Key(vector(2), None, "contact solref (timeconst [s], dampratio) of wheels and castor"),
+    "solimp": Key(vector(5), None, "contact solimp of wheels and castor"),
+    "friction_timeconst_s": Key(positive, None, "time constant of the wheels' friction rows [s]; "
+                                "default 2 * physics_timestep_s"),
+    "cone": Key(choice("elliptic", "pyramidal"), "elliptic"),
+    "impratio": Key(positive, 10.0, "friction-to-normal impedance ratio"),
+    "noslip_iterations": Key(nonneg_int, 0, "noslip post-processing iterations (0: off)"),
+    "iterations": Key(pos_int, None, "main solver iterations; default MuJoCo's"),
+    "tolerance": Key(positive, None, "main solver tolerance; default MuJoCo's"),
+    "integrator": Key(choice("implicitfast", "implicit", "Euler", "RK4"), "implicitfast"),
+    "current_limit_a": Key(positive, None, "motor current limit [A]: wheel torque limit N K_T I_max"),
+    "encoder_counts_per_rev": Key(pos_int, None, "quantise wheel angles to this many counts per wheel turn"),
+    "encoder_angle_noise_rad": Key(nonneg, 0.0, "std of Gaussian noise on wheel angles [rad]"),
+    "encoder_rate_noise_rad_s": Key(nonneg, 0.0, "std of Gaussian noise on wheel rates [rad/s]"),
+    "noise_seed": Key(any_int, 0, "seed of the encoder noise"),
+    "settle_s": Key(positive, 0.25, "time the robot settles on its contacts before t = 0 [s]"),
+    "bodies": Key(named_tables({"mass_kg": positive, "com_m": vector(3), "inertia_kgm2": vector(3, positive)}),
+                  None, "per-body overrides applied after the builder (plant/model mismatch)"),
+    "geoms": Key(named_tables({"friction": vector(3, nonneg), "condim": choice_int(1, 3, 4, 6),
+                               "priority": any_int, "solref": vector(2), "solimp": vector(5)}),
+                 None, "per-geom contact overrides"),
+}
+
 #: Every section and key a scenario may hold.
 SECTIONS: dict[str, dict[str, Key]] = {
     "": {
@@ -173,8 +264,10 @@ SECTIONS: dict[str, dict[str, Key]] = {
         "max_abs_ey_m": Key(positive, None),
         "max_dist_m": Key(positive, None),
     },
-    "mujoco": {},
-    "recording": {},
+    "mujoco": MUJOCO_KEYS,
+    "recording": {
+        "log_rate_hz": Key(positive, 100.0, "rate of run.mcap and run.rrd, independent of the physics rate [Hz]"),
+    },
 }
 
 

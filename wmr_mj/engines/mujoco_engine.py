@@ -1,0 +1,246 @@
+"""MuJoCo engine: the scenario's controller closed around the MuJoCo plant of :mod:`wmr_mj.mujoco_model`.
+
+Same interface and time series as :mod:`wmr_mj.engines.analytic`. Per control tick ``k``:
+
+1. read the encoders from ``sensordata`` (``jointpos``/``jointvel`` of the wheels; with
+   ``[mujoco] encoder_*`` quantised and noisy, noise drawn before the run);
+2. ``V_k = controller.voltage(k, ...)`` (eqs. 27-30), written to ``ctrl`` and held
+   (zero-order hold) over ``setup.substeps`` physics steps by one ``mj_step(m, d, nstep)``
+   call; the motor law ``tau = K_m1 V - K_m2 theta'`` (eq. 18) is the native actuator, so
+   no Python runs per physics step.
+
+The pose in the time series is that of S (site ``S``, ``d`` ahead of O1 on the chassis),
+its heading the chassis yaw unwrapped over time. ``info`` holds the compiled model's
+XML (``mjcf_xml``), wheel slip, motor torques, the castor swivel angle (swivel castor) and
+the settling penetration. On ``KeyboardInterrupt`` or divergence (a wheel faster than
+``1e4 rad/s``, a non-finite reading, or MuJoCo resetting a diverged simulation) the rows
+that ran are returned with ``completed=False`` and ``info["stop_reason"]``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..closed_loop import ClosedLoopSetup
+from ..timeseries import TimeSeries
+from .base import Progress
+
+__all__ = ["MujocoEngine", "Plant", "make_plant"]
+
+_DIVERGED_RATE = 1.0e4  # rad/s, as the analytic engine
+
+
+class Plant:
+    """A compiled MuJoCo robot ready for a run: model, data, settled state, sensor addresses.
+
+    Attributes
+    ----------
+    model : mujoco.MjModel
+    data : mujoco.MjData
+    settled : wmr_mj.mujoco_model.Settled
+    xml : str
+        The compiled spec as MJCF text (``MjSpec.to_xml``).
+    adr : dict
+        ``sensordata`` address of each sensor of :data:`wmr_mj.mujoco_model.SENSORS`.
+    """
+
+    def __init__(self, spec, model, settled, rolling_radius_m):
+        import mujoco
+
+        self.spec, self.model, self.settled = spec, model, settled
+        self.data = mujoco.MjData(model)
+        self.rolling_radius_m = rolling_radius_m
+        try:
+            self.xml = spec.to_xml()
+        except Exception as e:  # pragma: no cover - to_xml of a compiled spec should not fail
+            self.xml = f"<!-- MjSpec.to_xml failed: {e} -->"
+        self.adr = {model.sensor(i).name: int(model.sensor_adr[i]) for i in range(model.nsensor)}
+
+
+def make_plant(scenario) -> Plant:
+    """Build, compile and settle the MuJoCo robot of ``scenario``.
+
+    With ``[mujoco] rolling_radius = "paper"`` (default) the wheel collision spheres are
+    enlarged by half the settled contact penetration, so that the contact point (MuJoCo puts
+    it midway through the penetration) lies exactly ``r`` below the hub: the rolling radius
+    is the paper's ``r`` although soft contacts sink in. ``"geometric"`` keeps radius ``r``.
+    """
+    import mujoco
+
+    from ..mujoco_model import build_spec, compile_spec, settle
+
+    mj = scenario.mujoco
+    settle_s = float(mj.get("settle_s", 0.25))
+    spec = build_spec(scenario)
+    model = compile_spec(spec)
+    st = settle(model, settle_s)
+    r = scenario.robot.r_m
+    Rg = r
+    if mj.get("rolling_radius", "paper") == "paper" and mj.get("wheel_shape", "sphere") == "sphere":
+        for _ in range(2):  # the penetration hardly depends on the radius: two passes agree to < 1 nm
+            Rg = r + 0.5 * (Rg - st.z_m)       # sphere radius minus half its penetration = r
+            for side in ("right", "left"):
+                spec.geom(f"wheel_{side}_collision").size = [Rg, 0, 0]
+            spec.body("chassis").pos = [0.0, 0.0, Rg]   # start with the spheres touching the floor
+            model = compile_spec(spec)
+            st = settle(model, settle_s)
+    rolling = Rg - 0.5 * (Rg - st.z_m)
+    return Plant(spec, model, st, rolling)
+
+
+class MujocoEngine:
+    """Closed loop on MuJoCo contact physics; see the module docstring."""
+
+    name = "mujoco"
+
+    def __init__(self, plant: Plant | None = None):
+        self._plant = plant
+
+    def run(self, setup: ClosedLoopSetup, progress: Progress | None = None) -> TimeSeries:
+        import mujoco
+
+        from ..mujoco_model import place_robot, yaw_from_quat
+
+        plant = self._plant if self._plant is not None else make_plant(setup.scenario)
+        m, d = plant.model, plant.data
+        place_robot(m, d, setup.params, setup.initial_pose, setup.initial_q2, setup.initial_q2dot, plant.settled)
+        mj = setup.scenario.mujoco
+        n = setup.n_ticks
+        nsub = setup.substeps
+        ctrl = setup.controller
+        voltage = ctrl.voltage
+        sd = d.sensordata
+        nsd = m.nsensordata
+        adr = plant.adr
+        a_q = adr["wheel_right_pos"]
+        if not (adr["wheel_left_pos"] == a_q + 1 and adr["wheel_right_vel"] == a_q + 2
+                and adr["wheel_left_vel"] == a_q + 3):
+            raise RuntimeError("wmr.xml: the four encoder sensors must come first, in order")
+        sens = np.empty((n + 1, nsd))
+        volt = np.empty((n + 1, 2))
+        # encoder model, drawn before the run (no allocation in the loop)
+        cpr = mj.get("encoder_counts_per_rev")
+        s_q, s_w = float(mj.get("encoder_angle_noise_rad", 0.0)), float(mj.get("encoder_rate_noise_rad_s", 0.0))
+        noisy = cpr is not None or s_q > 0 or s_w > 0
+        if noisy:
+            rng = np.random.default_rng(int(mj.get("noise_seed", 0)))
+            noise = np.zeros((n + 1, 4))
+            if s_q > 0:
+                noise[:, 0:2] = rng.normal(0.0, s_q, (n + 1, 2))
+            if s_w > 0:
+                noise[:, 2:4] = rng.normal(0.0, s_w, (n + 1, 2))
+            noise_l = noise.tolist()
+            quantum = 2.0 * math.pi / cpr if cpr is not None else 0.0
+            meas = np.empty((n + 1, 4))
+        step, step1, step2 = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2
+        nrest = nsub - 1
+        floor = math.floor
+        every = max(1, n // 100)
+        completed, k_done, reason = True, n, ""
+        t_prev = d.time
+        k = -1
+        t_wall = time.perf_counter()
+        try:
+            for k in range(n + 1):
+                # mj_step leaves sensordata at the state *before* its last integration; mj_step1
+                # evaluates the position and velocity sensors at the current state t_k
+                step1(m, d)
+                row = sens[k]
+                row[:] = sd
+                qr, ql, wr, wl = row[a_q], row[a_q + 1], row[a_q + 2], row[a_q + 3]
+                if not (abs(wr) < _DIVERGED_RATE and abs(wl) < _DIVERGED_RATE):  # also catches NaN
+                    completed, k_done, reason = False, k - 1, "diverged"
+                    break
+                if noisy:
+                    nq = noise_l[k]
+                    if quantum:
+                        qr = floor(qr / quantum) * quantum
+                        ql = floor(ql / quantum) * quantum
+                    qr += nq[0]; ql += nq[1]; wr += nq[2]; wl += nq[3]
+                    meas[k] = (qr, ql, wr, wl)
+                vr, vl = voltage(k, float(qr), float(ql), float(wr), float(wl))
+                volt[k, 0] = vr
+                volt[k, 1] = vl
+                if k == n:
+                    break
+                d.ctrl[0] = vr
+                d.ctrl[1] = vl
+                step2(m, d)           # first physics step of the control period
+                if nrest:
+                    step(m, d, nrest)  # the voltage is held (zero-order hold)
+                t = d.time
+                if t <= t_prev:  # MuJoCo reset the data after a bad acceleration
+                    completed, k_done, reason = False, k, "diverged"
+                    break
+                t_prev = t
+                if progress is not None and k % every == 0:
+                    progress(k / n)
+        except KeyboardInterrupt:
+            completed, reason = False, "interrupted"
+            k_done = max(k - 1, 0)
+        wall = time.perf_counter() - t_wall
+        if progress is not None:
+            progress(1.0)
+        mrows = k_done + 1
+        sens, volt = sens[:mrows], volt[:mrows]
+        q2_true, q2dot_true = sens[:, a_q:a_q + 2].copy(), sens[:, a_q + 2:a_q + 4].copy()
+        if noisy:
+            q2, q2dot = meas[:mrows, 0:2].copy(), meas[:mrows, 2:4].copy()
+        else:
+            q2, q2dot = q2_true, q2dot_true
+        sp, sq = adr["S_pos"], adr["chassis_quat"]
+        yaw = np.unwrap(yaw_from_quat(sens[:, sq:sq + 4]))
+        phi0 = float(setup.initial_pose[2])
+        yaw += 2.0 * math.pi * round((phi0 - yaw[0]) / (2.0 * math.pi))
+        pose = np.column_stack([sens[:, sp], sens[:, sp + 1], yaw])
+        tk = setup.ticks
+        info = {"mjcf_xml": plant.xml, "physics_timestep_s": float(m.opt.timestep), "substeps": nsub,
+                "loop_wall_time_s": wall, "physics_steps": (mrows - 1) * nsub,
+                "settle_penetration_m": plant.settled.penetration_m,
+                "wheel_collision_radius_m": float(m.geom("wheel_right_collision").size[0]),
+                "rolling_radius_m": plant.rolling_radius_m,
+                **_slip_and_extras(setup, m, adr, sens, q2dot_true, yaw, volt)}
+        if noisy:
+            info["q2_true"], info["q2dot_true"] = q2_true, q2dot_true
+        if reason:
+            info["stop_reason"] = reason
+        return TimeSeries(
+            engine=self.name, t=tk.t[:mrows].copy(), ref_pose=tk.pose[:mrows], pose=pose, q2_ref=tk.q2[:mrows], q2=q2,
+            q2dot_ref=tk.q2dot[:mrows], q2dot=q2dot, voltage=volt, voltage_ff=ctrl.v_ff[:mrows].copy(),
+            voltage_fb=ctrl.feedback(q2, q2dot, slice(0, mrows)), completed=completed, info=info)
+
+
+def _slip_and_extras(setup, m, adr, sens, q2dot, yaw, volt) -> dict:
+    """Wheel slip [m/s], motor torques [N m] and castor angle [rad] from the recorded sensors.
+
+    Longitudinal slip of a wheel is its hub's forward speed minus ``r theta'`` (positive: the
+    ground moves the wheel faster than it turns); lateral slip its hub's sideways speed. The hub
+    velocity is ``v_S + omega x (hub - S)`` with the hub ``(-d, -/+b)`` from S in the chassis frame.
+    """
+    p = setup.params
+    lv, av = adr["S_linvel"], adr["chassis_angvel"]
+    vS = sens[:, lv:lv + 3]
+    wz = sens[:, av + 2]
+    c, s = np.cos(yaw), np.sin(yaw)
+    out = {}
+    for i, (side, y) in enumerate((("right", -p.b_m), ("left", p.b_m))):
+        ox, oy = -p.d_m * c - y * s, -p.d_m * s + y * c   # hub - S in world axes
+        vx, vy = vS[:, 0] - wz * oy, vS[:, 1] + wz * ox
+        fwd = vx * c + vy * s
+        lat = -vx * s + vy * c
+        out[f"slip_long_{side}_mps"] = fwd - p.r_m * q2dot[:, i]
+        out[f"slip_lat_{side}_mps"] = lat
+    # torque at the start of each control period: eq. (18) with the tick's voltage and rate, clamped
+    # like the actuator (the actuatorfrc sensors are acceleration-stage, stale after mj_step1)
+    K_m1, K_m2 = p.K_m1_NmV, p.K_m2_Nms
+    tau = K_m1 * volt - K_m2 * q2dot
+    if m.actuator_forcelimited[0]:
+        lo, hi = m.actuator_forcerange[0]
+        tau = np.clip(tau, lo, hi)
+    out["motor_torque_Nm"] = tau
+    if "castor_swivel_pos" in adr:
+        out["castor_swivel_rad"] = sens[:, adr["castor_swivel_pos"]].copy()
+    return out

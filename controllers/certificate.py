@@ -50,20 +50,16 @@ def certify(W, K, A_list: Sequence[np.ndarray], B_list: Sequence[np.ndarray]) ->
     """Check ``W A_cl,i^T + A_cl,i W < 0`` with ``A_cl,i = A_i - B_i K`` at every point."""
     W = np.asarray(W, float)
     K = np.asarray(K, float)
-    lam = np.empty(len(A_list))
-    eigs = []
-    for i, (A, B) in enumerate(zip(A_list, B_list)):
-        Acl = np.asarray(A, float) - np.asarray(B, float) @ K
-        L = W @ Acl.T + Acl @ W
-        lam[i] = np.linalg.eigvalsh(0.5 * (L + L.T))[-1]
-        eigs.append(np.linalg.eigvals(Acl))
-    eigs = np.array(eigs)
+    Acl = np.asarray(A_list, float) - np.asarray(B_list, float) @ K
+    L = W @ np.swapaxes(Acl, -1, -2) + Acl @ W
+    lam = np.linalg.eigvalsh(0.5 * (L + np.swapaxes(L, -1, -2)))[:, -1]
+    eigs = np.linalg.eigvals(Acl)
     return Certificate(
         max_eig=float(lam.max()),
         eig_per_point=lam,
         certified=bool(lam.max() < 0),
         max_closed_loop_real=float(eigs.real.max()),
         closed_loop_eigs=eigs,
-        n_points=len(A_list),
+        n_points=len(Acl),
         worst_point=int(lam.argmax()),
     )

@@ -100,19 +100,25 @@ def gain_from_W(W: np.ndarray, gamma: float, B: np.ndarray) -> np.ndarray:
 
 
 def gamma_bounds(W: np.ndarray, A_list: Sequence[np.ndarray], E_list: Sequence[np.ndarray], n1: int) -> np.ndarray:
-    """``gamma_i`` of step 4 for each ``A_i``, given ``W`` and block size ``n1``."""
+    """``gamma_i`` of step 4 for each ``A_i``, given ``W`` and block size ``n1`` (vectorised over i).
+
+    ``gamma_i`` is the largest generalised eigenvalue of ``(Q2_i - Q_i^T Q11^{-1} Q_i, E_i)``, computed
+    as the largest eigenvalue of ``L^{-1} X L^{-T}`` with ``E_i = L L^T``.
+    """
     W = np.asarray(W, float)
+    A = np.asarray(A_list, float)
+    E = np.asarray(E_list, float)
     W1, W2, W3 = W[:n1, :n1], W[:n1, n1:], W[n1:, n1:]
-    out = np.empty(len(A_list))
-    for i, (A, E) in enumerate(zip(A_list, E_list)):
-        A11, A12, A21, A22 = A[:n1, :n1], A[:n1, n1:], A[n1:, :n1], A[n1:, n1:]
-        Q11 = A11 @ W1 + A12 @ W2.T + W1 @ A11.T + W2 @ A12.T
-        Q = A11 @ W2 + A12 @ W3 + W1 @ A21.T + W2 @ A22.T
-        Q2 = A21 @ W2 + A22 @ W3 + W2.T @ A21.T + W3 @ A22.T
-        X = Q2 - Q.T @ np.linalg.solve(Q11, Q)
-        X = 0.5 * (X + X.T)
-        out[i] = sla.eigh(X, 0.5 * (E + E.T), eigvals_only=True)[-1]
-    return out
+    A11, A12, A21, A22 = A[:, :n1, :n1], A[:, :n1, n1:], A[:, n1:, :n1], A[:, n1:, n1:]
+    T = lambda M: np.swapaxes(M, -1, -2)  # noqa: E731
+    Q11 = A11 @ W1 + A12 @ W2.T + W1 @ T(A11) + W2 @ T(A12)
+    Q = A11 @ W2 + A12 @ W3 + W1 @ T(A21) + W2 @ T(A22)
+    Q2 = A21 @ W2 + A22 @ W3 + W2.T @ T(A21) + W3 @ T(A22)
+    X = Q2 - T(Q) @ np.linalg.solve(Q11, Q)
+    X = 0.5 * (X + T(X))
+    L = np.linalg.cholesky(0.5 * (E + T(E)))
+    Y = np.linalg.solve(L, T(np.linalg.solve(L, X)))
+    return np.linalg.eigvalsh(0.5 * (Y + T(Y)))[:, -1]
 
 
 def sqs_design(

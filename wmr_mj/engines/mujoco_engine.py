@@ -137,6 +137,7 @@ class MujocoEngine:
             meas = np.empty((n + 1, 4))
         step, step1, step2 = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2
         nrest = nsub - 1
+        u = d.ctrl  # a view kept for the run (d.ctrl makes a new view at every access)
         floor = math.floor
         every = max(1, n // 100)
         completed, k_done, reason = True, n, ""
@@ -166,8 +167,8 @@ class MujocoEngine:
                 volt[k, 1] = vl
                 if k == n:
                     break
-                d.ctrl[0] = vr
-                d.ctrl[1] = vl
+                u[0] = vr
+                u[1] = vl
                 step2(m, d)           # first physics step of the control period
                 if nrest:
                     step(m, d, nrest)  # the voltage is held (zero-order hold)

@@ -102,3 +102,18 @@ def test_too_slow_control_rate_diverges(circle_scenario):
         warnings.simplefilter("ignore")
         ts = AnalyticEngine().run(build_closed_loop(sc))
     assert not ts.completed and ts.info["stop_reason"] == "diverged"
+
+
+def test_printed_start_heading_reproduces_paper_circle_errors(circle_scenario):
+    """Starting on the printed heading phi(0) = 0 instead of the feasible asin(d/R) = 0.0232 rad leaves a
+    heading error the wheel-angle feedback cannot see; it rotates the travelled circle about its start and
+    gives the paper's figures (0.224 / 0.115 / 0.23 m) to within 5 %."""
+    sc = circle_scenario.with_overrides(simulation={"initial_heading": "given"})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        setup = build_closed_loop(sc)
+    assert setup.initial_pose[2] == pytest.approx(0.0, abs=1e-12)
+    m = run_metrics(AnalyticEngine().run(setup), 0.0)
+    paper = circle_scenario.paper
+    for key in ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m"):
+        assert m[key] == pytest.approx(paper[key], rel=0.05), key

@@ -192,6 +192,10 @@ def build_closed_loop(scenario: Scenario, emit_warnings: bool = True) -> ClosedL
     controller = TrackingController(report.design.K, ticks.q2, ticks.q2dot, v_ff,
                                     scenario.controller.get("supply_voltage_v"))
     pose0 = ticks.pose[0] + np.array([sim["initial_offset_x_m"], sim["initial_offset_y_m"], sim["initial_offset_phi_rad"]])
+    if sim.get("initial_heading") == "given":
+        # the printed heading at t = 0 instead of the feasible one (same branch: they differ by < pi/2)
+        given0 = float(np.asarray(reference.shape.given_heading(np.array([0.0])))[0])
+        pose0[2] = ticks.phi[0] + ((given0 - ticks.phi[0] + np.pi) % (2 * np.pi) - np.pi) + sim["initial_offset_phi_rad"]
     if emit_warnings:
         for m in msgs:
             warnings.warn(m, stacklevel=2)

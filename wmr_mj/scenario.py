@@ -242,6 +242,8 @@ SECTIONS: dict[str, dict[str, Key]] = {
         "initial_offset_x_m": Key(real, 0.0),
         "initial_offset_y_m": Key(real, 0.0),
         "initial_offset_phi_rad": Key(real, 0.0),
+        "initial_heading": Key(choice("reference", "given"), "reference",
+                               "start on the feasible heading, or on the printed (given) heading at t = 0"),
     },
     "design": {
         "F": Key(matrix(2, 2), [[-17.0, 0.8], [-10.0, -12.0]]),
@@ -365,6 +367,8 @@ def _validate(raw: dict, path: Path | None, text_: str) -> Scenario:
     for k in list(ref):
         if k not in allowed and k not in ("shape", "given_heading", "warmup_s"):
             del ref[k]
+    if raw.get("simulation", {}).get("initial_heading") == "given" and ref["given_heading"] != "paper":
+        raise ConfigError("simulation.initial_heading: 'given' needs reference.given_heading = 'paper'")
     if ref["given_heading"] == "paper" and shape not in ("circle", "ellipse"):
         raise ConfigError(f"reference.given_heading: 'paper' exists only for circle and ellipse, not {shape!r}")
 

@@ -1,0 +1,227 @@
+"""Rerun recording of a run (``run.rrd``): the robot in 3D, paths, errors and plots, with a blueprint.
+
+Everything is sent column-wise (``RecordingStream.send_columns``) on the timeline ``sim_time``
+(simulation time, a duration in seconds), after the run, from the time series sampled at the
+logging rate. Entity paths, with ``E`` the engine name (``analytic``, ``mujoco``; both sit side
+by side in one recording for ``--engine both``):
+
+=====================================  ===========================================================
+entity                                 content
+=====================================  ===========================================================
+``world``                              view coordinates: right-handed, z up (static)
+``world/ground``                       a flat box under the area the robot covers (static)
+``world/reference_path``               the reference path of S (static line strip)
+``world/E/base_link``                  chassis frame (temporal transform: O1 at z = r, heading phi)
+``world/E/base_link/chassis/<part>``   chassis and castor shapes (static)
+``world/E/base_link/wheel_right``      wheel frame (temporal transform: y = -b, turned by q2)
+``world/E/base_link/wheel_left``       wheel frame (y = +b)
+``world/E/base_link/wheel_*/<part>``   tyre shapes and a light bar that shows the turning (static)
+``world/E/com``                        the point S now
+``world/E/trail``                      S at every logged instant (the blueprint shows all up to now)
+``world/E/reference``                  the reference point now
+``world/E/error``                      arrow from the reference point to S (the current error)
+``plots/tracking_error/E/{ex_m,ey_m,dist_m}``      tracking errors [m]
+``plots/voltage/E/{right,left}``                   commanded voltages [V]
+``plots/wheel_rate/E/{right,left,right_ref,left_ref}``   wheel rates [rad/s]
+=====================================  ===========================================================
+
+The shapes come from :func:`wmr_mj.robot_geometry.robot_geometry` (the compiled MuJoCo model, or
+simple shapes from the parameters); the static text entity ``world/robot_geometry`` says which.
+
+The file is written as ``.run.partial.rrd`` and renamed to ``run.rrd`` once the stream is
+flushed and closed (in a ``finally`` block, so an interruption while sending leaves a readable
+file of what was sent); the recording property ``wmr_mj_recording`` holds ``complete``, false
+when sending was cut short.
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from .params import RobotParams
+from .recording_frames import LogFrames, pitch_quaternion, yaw_quaternion
+from .robot_geometry import Part, RobotGeometry
+
+__all__ = ["write_rrd", "RRD_NAME", "TIMELINE", "APPLICATION_ID", "blueprint", "entity_paths"]
+
+RRD_NAME = "run.rrd"
+#: Name of the simulation-time timeline (durations in seconds).
+TIMELINE = "sim_time"
+APPLICATION_ID = "wmr-mj"
+
+#: Colours per engine: (robot tint, trail, plots).
+_ENGINE_COLOURS = {"analytic": (0x1F77B4FF, 0x1F77B4FF), "mujoco": (0xFF7F0EFF, 0xFF7F0EFF)}
+_REF_COLOUR = 0x2CA02CFF
+_ERR_COLOUR = 0xD62728FF
+
+
+def _colour(engine: str) -> int:
+    return _ENGINE_COLOURS.get(engine, (0x9467BDFF, 0x9467BDFF))[1]
+
+
+def _rgba8(rgba) -> list[int]:
+    return [int(round(255 * float(np.clip(c, 0.0, 1.0)))) for c in rgba]
+
+
+def entity_paths(engines: list[str]) -> dict[str, list[str]]:
+    """Temporal entity paths per engine (one row per logged instant each), for tests and readers."""
+    out = {}
+    for e in engines:
+        out[e] = ([f"world/{e}/base_link", f"world/{e}/base_link/wheel_right", f"world/{e}/base_link/wheel_left",
+                   f"world/{e}/com", f"world/{e}/trail", f"world/{e}/reference", f"world/{e}/error"]
+                  + [f"plots/tracking_error/{e}/{k}" for k in ("ex_m", "ey_m", "dist_m")]
+                  + [f"plots/voltage/{e}/{k}" for k in ("right", "left")]
+                  + [f"plots/wheel_rate/{e}/{k}" for k in ("right", "left", "right_ref", "left_ref")])
+    return out
+
+
+def blueprint(engines: list[str]) -> rrb.Blueprint:
+    """The layout the recording opens with: the 3D view beside three time-series views."""
+    trail_range = rrb.VisibleTimeRanges(timeline=TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
+                                        end=rrb.TimeRangeBoundary.cursor_relative(seconds=0.0))
+    overrides = {f"world/{e}/trail": [trail_range] for e in engines}
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(name="robot (world, z up)", origin="world", overrides=overrides),
+            rrb.Vertical(
+                rrb.TimeSeriesView(name="tracking error of S [m]", origin="plots/tracking_error"),
+                rrb.TimeSeriesView(name="commanded voltage [V]", origin="plots/voltage"),
+                rrb.TimeSeriesView(name="wheel rate [rad/s]", origin="plots/wheel_rate"),
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=False,
+    )
+
+
+def _log_part(rec: rr.RecordingStream, path: str, part: Part, tint: int | None) -> None:
+    colour = tint if tint is not None else _rgba8(part.rgba)
+    rec.log(path, rr.Transform3D(translation=part.position, quaternion=part.quaternion), static=True)
+    s = part.size
+    if part.kind == "box":
+        arch = rr.Boxes3D(half_sizes=[s], colors=[colour], fill_mode="solid")
+    elif part.kind == "sphere":
+        arch = rr.Ellipsoids3D(half_sizes=[[s[0]] * 3], colors=[colour], fill_mode="solid")
+    elif part.kind == "ellipsoid":
+        arch = rr.Ellipsoids3D(half_sizes=[s], colors=[colour], fill_mode="solid")
+    elif part.kind == "cylinder":  # centred, along z
+        arch = rr.Cylinders3D(lengths=[2.0 * s[1]], radii=[s[0]], colors=[colour], fill_mode="solid")
+    elif part.kind == "capsule":  # Rerun's capsule starts at the origin and extends along +z
+        arch = rr.Capsules3D(lengths=[2.0 * s[1]], radii=[s[0]], translations=[[0.0, 0.0, -s[1]]], colors=[colour])
+    elif part.kind == "mesh" and part.vertices is not None:
+        arch = rr.Mesh3D(vertex_positions=part.vertices, triangle_indices=part.faces, albedo_factor=colour)
+    else:
+        return
+    rec.log(path, arch, static=True)
+
+
+def _log_robot(rec: rr.RecordingStream, engine: str, geom: RobotGeometry, tint: int | None) -> None:
+    used: dict[str, int] = {}
+    for part in geom.parts:
+        base = f"world/{engine}/base_link" + ("/chassis" if part.link == "chassis" else f"/{part.link}")
+        key = f"{base}/{part.name}"
+        used[key] = used.get(key, 0) + 1
+        _log_part(rec, key if used[key] == 1 else f"{key}_{used[key]}", part, tint)
+
+
+def _send_engine(rec: rr.RecordingStream, fr: LogFrames, params: RobotParams) -> None:
+    e, m = fr.engine, len(fr)
+    idx = [rr.TimeColumn(TIMELINE, duration=fr.t)]
+    r, b = float(params.r_m), float(params.b_m)
+    base_t = np.column_stack([fr.axle_xy, np.full(m, r)])
+    rec.send_columns(f"world/{e}/base_link", indexes=idx,
+                     columns=rr.Transform3D.columns(translation=base_t, quaternion=yaw_quaternion(fr.pose[:, 2])))
+    for j, (w, y) in enumerate((("wheel_right", -b), ("wheel_left", b))):
+        rec.send_columns(f"world/{e}/base_link/{w}", indexes=idx,
+                         columns=rr.Transform3D.columns(translation=np.tile([0.0, y, 0.0], (m, 1)),
+                                                        quaternion=pitch_quaternion(fr.q2[:, j])))
+    z = np.full(m, 0.002)
+    com = np.column_stack([fr.pose[:, 0], fr.pose[:, 1], z])
+    ref = np.column_stack([fr.ref_pose[:, 0], fr.ref_pose[:, 1], z])
+    col = _colour(e)
+    rec.log(f"world/{e}/com", rr.Points3D.from_fields(radii=0.03, colors=col), static=True)
+    rec.send_columns(f"world/{e}/com", indexes=idx, columns=rr.Points3D.columns(positions=com))
+    rec.log(f"world/{e}/trail", rr.Points3D.from_fields(radii=0.008, colors=col), static=True)
+    rec.send_columns(f"world/{e}/trail", indexes=idx, columns=rr.Points3D.columns(positions=com))
+    rec.log(f"world/{e}/reference", rr.Points3D.from_fields(radii=0.03, colors=_REF_COLOUR), static=True)
+    rec.send_columns(f"world/{e}/reference", indexes=idx, columns=rr.Points3D.columns(positions=ref))
+    rec.log(f"world/{e}/error", rr.Arrows3D.from_fields(colors=_ERR_COLOUR, radii=0.005), static=True)
+    rec.send_columns(f"world/{e}/error", indexes=idx,
+                     columns=rr.Arrows3D.columns(origins=ref, vectors=com - ref))
+    series = {
+        f"plots/tracking_error/{e}/ex_m": (fr.ex_m, f"{e} x error"),
+        f"plots/tracking_error/{e}/ey_m": (fr.ey_m, f"{e} y error"),
+        f"plots/tracking_error/{e}/dist_m": (fr.dist_m, f"{e} distance error"),
+        f"plots/voltage/{e}/right": (fr.voltage[:, 0], f"{e} right"),
+        f"plots/voltage/{e}/left": (fr.voltage[:, 1], f"{e} left"),
+        f"plots/wheel_rate/{e}/right": (fr.q2dot[:, 0], f"{e} right"),
+        f"plots/wheel_rate/{e}/left": (fr.q2dot[:, 1], f"{e} left"),
+        f"plots/wheel_rate/{e}/right_ref": (fr.q2dot_ref[:, 0], f"{e} right reference"),
+        f"plots/wheel_rate/{e}/left_ref": (fr.q2dot_ref[:, 1], f"{e} left reference"),
+    }
+    for path, (values, label) in series.items():
+        rec.log(path, rr.SeriesLines(names=label, widths=1.5), static=True)
+        rec.send_columns(path, indexes=idx, columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
+
+
+def write_rrd(path: Path, frames: list[LogFrames], params: RobotParams, geometry: RobotGeometry,
+              recording_name: str) -> Path:
+    """Write the Rerun recording of one run.
+
+    Parameters
+    ----------
+    path : Path
+        Final file name (``DIR/run.rrd``); written beside it under a temporary name, then renamed.
+    frames : list of LogFrames
+        One per engine, sampled at the logging rate.
+    params : RobotParams
+    geometry : RobotGeometry
+        Shapes of the robot.
+    recording_name : str
+        Shown by the viewer (e.g. the scenario name).
+
+    Returns
+    -------
+    Path
+        ``path``, once the finished file has been renamed to it.
+    """
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.partial{path.suffix}")
+    engines = [fr.engine for fr in frames]
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
+    rec.save(str(tmp), default_blueprint=blueprint(engines))
+    complete = False
+    try:
+        rec.send_recording_name(recording_name)
+        rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        rec.log("world/robot_geometry", rr.TextDocument(
+            f"robot shapes from: {geometry.source}" + (f" ({geometry.note})" if geometry.note else "")), static=True)
+        xy = np.concatenate([np.vstack([fr.ref_pose[:, :2], fr.pose[:, :2]]) for fr in frames]) if frames else np.zeros((1, 2))
+        lo, hi = xy.min(axis=0) - 1.0, xy.max(axis=0) + 1.0
+        rec.log("world/ground", rr.Boxes3D(centers=[[*(0.5 * (lo + hi)), -0.005]],
+                                           half_sizes=[[*(0.5 * (hi - lo)), 0.005]], colors=[0xB4B4B4FF],
+                                           fill_mode="solid"), static=True)
+        if frames:
+            rp = frames[0].ref_pose
+            rec.log("world/reference_path", rr.LineStrips3D([np.column_stack([rp[:, 0], rp[:, 1],
+                                                                             np.full(len(rp), 0.001)])],
+                                                            colors=[_REF_COLOUR], radii=[0.004]), static=True)
+        for fr in frames:
+            tint = None if len(frames) == 1 else _ENGINE_COLOURS.get(fr.engine, (None,))[0]
+            _log_robot(rec, fr.engine, geometry, tint if fr.engine != "mujoco" else None)
+            _send_engine(rec, fr, params)
+        complete = True
+    finally:
+        try:
+            rec.send_property("wmr_mj_recording", rr.AnyValues(complete=complete))
+            rec.flush()
+        finally:
+            rec.disconnect()
+            os.replace(tmp, path)
+    return path

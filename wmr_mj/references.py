@@ -76,8 +76,22 @@ class PathShape:
         return None
 
 
+class _PeriodicPath(PathShape):
+    """A path with a ``period_s`` field, traversed at ``W = 2 pi / T`` [rad/s]."""
+
+    period_s: float
+
+    @property
+    def _w(self) -> float:
+        return 2.0 * math.pi / self.period_s
+
+    @property
+    def natural_period_s(self):
+        return self.period_s
+
+
 @dataclass(frozen=True)
-class Circle(PathShape):
+class Circle(_PeriodicPath):
     """Circle ``x = cx + R sin(s W t)``, ``y = cy + R cos(s W t)`` with ``W = 2 pi / T``.
 
     The paper's circle (Section IV-A) is ``R = 5 m``, ``T = 50 s``, clockwise (``s = +1``).
@@ -113,13 +127,9 @@ class Circle(PathShape):
         """Paper, Section IV-A: ``phi = pi t / 25`` (that is ``2 pi t / T``), as printed."""
         return 2.0 * math.pi / self.period_s * np.asarray(t, float)
 
-    @property
-    def natural_period_s(self):
-        return self.period_s
-
 
 @dataclass(frozen=True)
-class Ellipse(PathShape):
+class Ellipse(_PeriodicPath):
     """Ellipse ``x = cx + a sin(W t)``, ``y = cy + c cos(W t)``, ``W = 2 pi / T`` (clockwise).
 
     The paper's ellipse (Section IV-B): ``a = 10 m`` (x), ``c = 15 m`` (y), ``T = 50 s``.
@@ -131,10 +141,6 @@ class Ellipse(PathShape):
     center_x_m: float = 0.0
     center_y_m: float = 0.0
     name = "ellipse"
-
-    @property
-    def _w(self) -> float:
-        return 2.0 * math.pi / self.period_s
 
     def position(self, t):
         a = self._w * np.asarray(t, float)
@@ -156,13 +162,9 @@ class Ellipse(PathShape):
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             return np.arctan(-(self.semi_axis_y_m / self.semi_axis_x_m) * np.tan(a))
 
-    @property
-    def natural_period_s(self):
-        return self.period_s
-
 
 @dataclass(frozen=True)
-class Lemniscate(PathShape):
+class Lemniscate(_PeriodicPath):
     """Figure-eight (lemniscate of Gerono): ``x = cx + a sin(W t)``, ``y = cy + c sin(2 W t)``."""
 
     amplitude_x_m: float = 6.0
@@ -171,10 +173,6 @@ class Lemniscate(PathShape):
     center_x_m: float = 0.0
     center_y_m: float = 0.0
     name = "lemniscate"
-
-    @property
-    def _w(self) -> float:
-        return 2.0 * math.pi / self.period_s
 
     def position(self, t):
         a = self._w * np.asarray(t, float)
@@ -189,10 +187,6 @@ class Lemniscate(PathShape):
         w = self._w
         a = w * np.asarray(t, float)
         return -self.amplitude_x_m * w * w * np.sin(a), -4 * w * w * self.amplitude_y_m * np.sin(2 * a)
-
-    @property
-    def natural_period_s(self):
-        return self.period_s
 
 
 @dataclass(frozen=True)

@@ -235,7 +235,7 @@ def write_mcap(path: Path, frames: list[LogFrames], series: dict, params: RobotP
             for i, tn in enumerate(frames[0].t_ns.tolist()):
                 for log, payloads in zip(logs, per_channel):
                     log(payloads[i], tn)
-                written += len(logs)
+                    written += 1
         else:
             flat_t = np.concatenate([fr.t_ns for fr, *_ in channels])
             flat_c = np.concatenate([np.full(len(p), j) for j, p in enumerate(per_channel)])

@@ -132,7 +132,7 @@ def _log_robot(rec: rr.RecordingStream, engine: str, geom: RobotGeometry, tint: 
 
 def _send_engine(rec: rr.RecordingStream, fr: LogFrames, params: RobotParams) -> None:
     e, m = fr.engine, len(fr)
-    idx = [rr.TimeColumn(TIMELINE, duration=fr.t)]
+    idx = [rr.TimeColumn(TIMELINE, duration=fr.t_ns.astype("timedelta64[ns]"))]  # the MCAP log times, exactly
     r, b = float(params.r_m), float(params.b_m)
     base_t = np.column_stack([fr.axle_xy, np.full(m, r)])
     rec.send_columns(f"world/{e}/base_link", indexes=idx,

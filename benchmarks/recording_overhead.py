@@ -1,0 +1,102 @@
+"""Overhead of the recordings (run.mcap + run.rrd) against the run they record, in one process.
+
+For each engine: build the closed loop of the scenario, run the engine (timed), then write both
+recordings at the logging rate (timed) into a temporary folder, side by side in the same process;
+the overhead is ``recording wall time / engine wall time``. Repeated ``--repeat`` times, the
+median is printed. The one-time import of the recording libraries (rerun, mcap), which a fresh
+``wmr-mj run`` process also pays, is timed before everything else and printed apart, with the
+overhead it adds to one run.
+
+Usage::
+
+    python benchmarks/recording_overhead.py [SCENARIO] [--engines analytic,mujoco] [--log-rate-hz 100]
+                                            [--repeat 3] [--json]
+
+Target (issue 5): at most 25 % of the run's wall time at the default rate (100 Hz).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("scenario", nargs="?", default=None, help="scenario .toml (default: the packaged paper_circle)")
+    ap.add_argument("--engines", default="analytic,mujoco", help="comma-separated engines to measure")
+    ap.add_argument("--log-rate-hz", type=float, default=None, help="logging rate (default: the scenario's, 100 Hz)")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args(argv)
+
+    t0 = time.perf_counter()
+    import mcap.writer  # noqa: F401
+    import rerun  # noqa: F401
+    import_s = time.perf_counter() - t0
+
+    from wmr_mj.closed_loop import build_closed_loop
+    from wmr_mj.engines import get_engine
+    from wmr_mj.errors import ConfigError
+    from wmr_mj.recording import resolve_log_rate, write_run_recordings
+    from wmr_mj.scenario import load_scenario
+
+    sc = load_scenario(args.scenario)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        setup = build_closed_loop(sc, emit_warnings=False)
+    rate = resolve_log_rate(setup, args.log_rate_hz)
+    results = {}
+    for name in [e.strip() for e in args.engines.split(",") if e.strip()]:
+        try:
+            eng = get_engine(name)
+        except ConfigError as e:
+            print(f"skipping {name}: {e}", file=sys.stderr)
+            continue
+        runs, recs, mcaps, rrds = [], [], [], []
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            ts = eng.run(setup)
+            runs.append(time.perf_counter() - t0)
+            with tempfile.TemporaryDirectory() as d:
+                t0 = time.perf_counter()
+                write_run_recordings(setup, {name: ts}, Path(d), mcap=True, rrd=True, log_rate_hz=rate)
+                recs.append(time.perf_counter() - t0)
+            with tempfile.TemporaryDirectory() as d:
+                t0 = time.perf_counter()
+                write_run_recordings(setup, {name: ts}, Path(d), mcap=True, rrd=False, log_rate_hz=rate)
+                mcaps.append(time.perf_counter() - t0)
+            with tempfile.TemporaryDirectory() as d:
+                t0 = time.perf_counter()
+                write_run_recordings(setup, {name: ts}, Path(d), mcap=False, rrd=True, log_rate_hz=rate)
+                rrds.append(time.perf_counter() - t0)
+        run_s, rec_s = statistics.median(runs), statistics.median(recs)
+        results[name] = {
+            "sim_time_s": float(ts.t[-1]), "ticks": len(ts), "log_rate_hz": rate,
+            "run_wall_s": run_s, "recording_wall_s": rec_s, "mcap_only_s": statistics.median(mcaps),
+            "rrd_only_s": statistics.median(rrds), "overhead": rec_s / run_s,
+            "overhead_with_imports": (rec_s + import_s) / run_s, "meets_25_percent": rec_s / run_s <= 0.25,
+        }
+    out = {"scenario": sc.name, "repeat": args.repeat, "import_rerun_mcap_s": import_s, "engines": results}
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"{sc.name}: recording run.mcap + run.rrd at {rate:g} Hz, median of {args.repeat} "
+          f"(one-time import of rerun + mcap: {import_s:.3f} s)")
+    print(f"{'engine':10s} {'sim [s]':>8s} {'run [s]':>9s} {'record [s]':>11s} {'mcap [s]':>9s} {'rrd [s]':>8s} "
+          f"{'overhead':>9s} {'+imports':>9s}  <= 25 %")
+    for name, r in results.items():
+        print(f"{name:10s} {r['sim_time_s']:8.1f} {r['run_wall_s']:9.3f} {r['recording_wall_s']:11.3f} "
+              f"{r['mcap_only_s']:9.3f} {r['rrd_only_s']:8.3f} {100 * r['overhead']:8.1f}% "
+              f"{100 * r['overhead_with_imports']:8.1f}%  {'yes' if r['meets_25_percent'] else 'NO'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

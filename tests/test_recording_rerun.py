@@ -1,0 +1,140 @@
+"""run.rrd read back with Rerun's own reader (rerun.chunk.RrdReader): entities, rows, values, blueprint, shapes."""
+
+from __future__ import annotations
+
+import warnings
+from collections import Counter
+
+import numpy as np
+import pytest
+import rerun as rr
+
+from wmr_mj.engines.analytic import AnalyticEngine
+from wmr_mj.kinematics import axle_from_com
+from wmr_mj.recording import write_run_recordings
+from wmr_mj.recording_rerun import TIMELINE, entity_paths
+from wmr_mj.robot_geometry import LINKS, geometry_from_params, robot_geometry
+
+DURATION_S = 3.0
+
+
+@pytest.fixture(scope="module")
+def recorded(circle_setup, tmp_path_factory):
+    """The paper circle's first 3 s on the analytic engine, recorded at 100 Hz."""
+    n = int(round(DURATION_S / circle_setup.control_period_s)) + 1
+    ts = AnalyticEngine().run(circle_setup).truncated(n)
+    ts.completed = True
+    out = tmp_path_factory.mktemp("rrd")
+    arts = write_run_recordings(circle_setup, {"analytic": ts}, out, mcap=False, rrd=True, log_rate_hz=None)
+    return ts, out, arts
+
+
+def chunks(path):
+    return list(rr.chunk.RrdReader(path).stream())
+
+
+def test_rrd_is_written_and_holds_one_recording_and_a_blueprint(recorded):
+    _, out, arts = recorded
+    assert arts == {"rrd": str(out / "run.rrd")}
+    assert sorted(p.name for p in out.iterdir()) == ["run.rrd"]
+    reader = rr.chunk.RrdReader(out / "run.rrd")
+    assert [s.application_id for s in reader.recordings()] == ["wmr-mj"]
+    assert len(reader.blueprints()) == 1
+    assert len(list(reader.stream(store=reader.blueprints()[0]))) > 0
+
+
+def test_entity_paths_and_row_counts(recorded):
+    _, out, _ = recorded
+    rows, static = Counter(), set()
+    for c in chunks(out / "run.rrd"):
+        if c.is_static:
+            static.add(c.entity_path)
+        else:
+            assert c.timeline_names == [TIMELINE], c.entity_path
+            rows[c.entity_path] += c.num_rows
+    expected = int(DURATION_S * 100) + 1
+    temporal = {"/" + p for p in entity_paths(["analytic"])["analytic"]}
+    assert set(rows) == temporal
+    assert all(n == expected for n in rows.values()), rows
+    assert {"/world", "/world/ground", "/world/reference_path", "/world/robot_geometry"} <= static
+    shapes = {p for p in static if p.startswith("/world/analytic/base_link/")}
+    for link in ("chassis", "wheel_right", "wheel_left"):
+        assert any(p.startswith(f"/world/analytic/base_link/{link}/") for p in shapes), link
+
+
+def test_sim_time_and_values(recorded, circle_setup):
+    """The timeline holds the simulation time; base_link is the axle midpoint at z = r; the plotted errors are the run's."""
+    ts, out, _ = recorded
+    idx = np.arange(0, len(ts.t), 20)  # 100 Hz of 2 kHz ticks
+    p = circle_setup.params
+    seen = set()
+    for c in chunks(out / "run.rrd"):
+        if c.is_static:
+            continue
+        seen.add(c.entity_path)
+        rb = c.to_record_batch()
+        t_ns = rb.column(TIMELINE).cast("int64").to_numpy()
+        if c.entity_path == "/world/analytic/base_link":
+            np.testing.assert_array_equal(t_ns, np.round(ts.t[idx] * 1e9).astype(np.int64))
+            tr = np.array([row[0] for row in rb.column("Transform3D:translation").to_pylist()])
+            ox, oy = axle_from_com(ts.pose[idx, 0], ts.pose[idx, 1], ts.pose[idx, 2], p)
+            np.testing.assert_allclose(tr[:, 0], ox, atol=1e-5)  # Rerun stores translations as float32
+            np.testing.assert_allclose(tr[:, 1], oy, atol=1e-5)
+            np.testing.assert_allclose(tr[:, 2], p.r_m, atol=1e-7)
+        if c.entity_path == "/plots/tracking_error/analytic/dist_m":
+            d = np.array([row[0] for row in rb.column("Scalars:scalars").to_pylist()])
+            np.testing.assert_array_equal(d, ts.dist_m[idx])
+        if c.entity_path == "/world/analytic/base_link/wheel_left":
+            q = np.array([row[0] for row in rb.column("Transform3D:quaternion").to_pylist()])
+            turned = 2 * np.arctan2(q[:, 1], q[:, 3])  # rotation about the wheel axle (y)
+            np.testing.assert_allclose(np.cos(turned), np.cos(ts.q2[idx, 1]), atol=1e-5)
+            np.testing.assert_allclose(np.sin(turned), np.sin(ts.q2[idx, 1]), atol=1e-5)
+    assert {"/world/analytic/base_link", "/plots/tracking_error/analytic/dist_m",
+            "/world/analytic/base_link/wheel_left"} <= seen
+
+
+def test_geometry_from_the_compiled_mujoco_model(circle_scenario):
+    pytest.importorskip("wmr_mj.mujoco_model")
+    g = robot_geometry(circle_scenario)
+    assert g.source == "mjcf", g.note
+    p = circle_scenario.robot
+    np.testing.assert_allclose(g.wheel_offsets_m["wheel_right"], [0.0, -p.b_m, 0.0], atol=1e-9)
+    np.testing.assert_allclose(g.wheel_offsets_m["wheel_left"], [0.0, p.b_m, 0.0], atol=1e-9)
+    assert {part.link for part in g.parts} == set(LINKS)
+    wheels = [part for part in g.parts if part.link == "wheel_right" and part.kind == "cylinder"]
+    assert wheels and wheels[0].size[0] == pytest.approx(p.r_m)
+
+
+def test_geometry_falls_back_to_the_parameters(circle_scenario, monkeypatch):
+    import wmr_mj.mujoco_model as mm
+
+    def broken(scenario):
+        raise RuntimeError("no model today")
+
+    monkeypatch.setattr(mm, "build_model", broken)
+    g = robot_geometry(circle_scenario)
+    assert g.source == "params" and "no model today" in g.note
+    p = circle_scenario.robot
+    chassis = next(part for part in g.parts if part.name == "chassis")
+    assert 2 * chassis.size[0] == pytest.approx(p.L_m)
+    tyres = [part for part in g.parts if part.kind == "cylinder"]
+    assert [t.link for t in tyres] == ["wheel_right", "wheel_left"] and all(t.size[0] == p.r_m for t in tyres)
+    assert geometry_from_params(p).wheel_offsets_m["wheel_left"][1] == p.b_m
+
+
+def test_two_engines_in_one_recording(circle_setup, tmp_path):
+    """``--engine both`` puts both robots, their trails and plots side by side in one recording."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ts = AnalyticEngine().run(circle_setup).truncated(2001)
+    other = ts.truncated(len(ts))
+    other.engine = "mujoco"
+    write_run_recordings(circle_setup, {"analytic": ts, "mujoco": other}, tmp_path, mcap=False, rrd=True,
+                         log_rate_hz=50.0)
+    rows = Counter()
+    for c in chunks(tmp_path / "run.rrd"):
+        if not c.is_static:
+            rows[c.entity_path] += c.num_rows
+    paths = entity_paths(["analytic", "mujoco"])
+    for e in ("analytic", "mujoco"):
+        assert all(rows["/" + p] == 51 for p in paths[e]), e

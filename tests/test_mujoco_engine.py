@@ -155,3 +155,16 @@ def test_bench_json_keys(tmp_path, capsys, circle_scenario):
         assert r[k] > 0
     assert r["ratio"] == pytest.approx(r["closed_loop_steps_per_s"] / r["bare_steps_per_s"])
     assert r["physics_steps"] == 1000
+
+
+def test_run_saves_the_compiled_model_beside_its_outputs(tmp_path, capsys, circle_scenario):
+    from wmr_mj.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", str(circle_scenario.path), "--engine", "mujoco", "--json", "--out", str(out),
+                 "--no-mcap", "--no-rrd", "--set", "simulation.duration_s=0.2"]) == 0
+    js = json.loads(capsys.readouterr().out)
+    assert js["artifacts"]["mujoco_model"] == str(out / "mujoco_model.xml")
+    m = mujoco.MjModel.from_xml_path(str(out / "mujoco_model.xml"))
+    assert m.nu == 2 and m.npair == 2
+    assert js["metrics"]["completed"] and js["metrics"]["max_dist_m"] < 1e-3

@@ -229,6 +229,11 @@ def cmd_run(args) -> int:
               "warnings": setup.warnings}
     write_json_atomic(metrics_path, record)
     artifacts["metrics"] = str(metrics_path)
+    for name, (ts, _) in results.items():  # the compiled MuJoCo model of the run, beside its outputs
+        if ts.info.get("mjcf_xml"):
+            xml_path = out_dir / f"{name}_model.xml"
+            xml_path.write_text(ts.info["mjcf_xml"], encoding="utf-8")
+            artifacts[f"{name}_model"] = str(xml_path)
     try:
         from .recording import write_run_recordings
     except ImportError:

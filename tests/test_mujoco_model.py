@@ -223,6 +223,8 @@ def test_bad_overrides_raise_one_line_config_errors(circle_scenario):
         circle_scenario.with_overrides(mujoco={"castor": "x"})
     with pytest.raises(ConfigError, match=r"^mujoco\.wheel_spin_inertia_kgm2: .* exceeds the paper's I_w"):
         build_model(circle_scenario.with_overrides(mujoco={"wheel_spin_inertia_kgm2": 0.08}))
+    with pytest.raises(ConfigError, match=r"^mujoco\.castor_x_m: the castor at 0\.1 m is not ahead"):
+        build_model(circle_scenario.with_overrides(mujoco={"castor_x_m": 0.1}))
     with pytest.raises(ConfigError, match=r"^mujoco\.bodies\.chassis\.colour: unknown key"):
         circle_scenario.with_overrides(mujoco={"bodies": {"chassis": {"colour": 1}}})
 

@@ -214,6 +214,9 @@ def build_spec(scenario=None) -> "mujoco.MjSpec":
     spec.site("S").pos = [p.d_m, 0.0, 0.0]
     spec.site("P").pos = [p.platform_com_ahead_of_axle_m, 0.0, z_P - r]
     x_c = float(mj["castor_x_m"]) if "castor_x_m" in mj else float(spec.site("castor_mount").pos[0])
+    if x_c <= p.com_ahead_of_axle_m:
+        raise ConfigError(f"mujoco.castor_x_m: the castor at {x_c:.4g} m is not ahead of the robot's centre of mass "
+                          f"({p.com_ahead_of_axle_m:.4g} m ahead of the axle): the robot would tip over backwards")
     spec.site("castor_mount").pos = [x_c, 0.0, -r]
     plate = spec.geom("chassis_plate")
     plate.pos = [p.platform_com_ahead_of_axle_m, 0.0, z_P - r]

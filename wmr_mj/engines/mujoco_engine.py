@@ -120,7 +120,7 @@ class MujocoEngine:
                 and adr["wheel_left_vel"] == a_q + 3):
             raise RuntimeError("wmr.xml: the four encoder sensors must come first, in order")
         sens = np.empty((n + 1, nsd))
-        volt = np.empty((n + 1, 2))
+        volt = np.zeros((n + 1, 2))
         # encoder model, drawn before the run (no allocation in the loop)
         cpr = mj.get("encoder_counts_per_rev")
         s_q, s_w = float(mj.get("encoder_angle_noise_rad", 0.0)), float(mj.get("encoder_rate_noise_rad_s", 0.0))

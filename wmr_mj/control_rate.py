@@ -18,7 +18,6 @@ A run counts as stable when it completes and its wheel-angle error stays below
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 import warnings

@@ -27,7 +27,6 @@ What the builder writes (paper Section IV, eqs. 6-10 and 18)
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -45,7 +44,7 @@ except ImportError as _e:  # pragma: no cover - mujoco is a dependency
 
 __all__ = [
     "build_spec", "build_model", "compile_spec", "mjcf_dir", "motor_gains", "Settled", "settle", "place_robot",
-    "SENSORS", "BODIES", "CASTOR_BODIES", "yaw_from_quat",
+    "SENSORS", "BODIES", "CASTOR_BODIES", "yaw_from_quat", "friction_timeconst",
 ]
 
 #: Bodies of the robot; the castor's depend on the variant (:data:`CASTOR_BODIES`).

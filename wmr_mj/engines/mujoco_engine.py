@@ -44,7 +44,9 @@ class Plant:
     xml : str
         The compiled spec as MJCF text (``MjSpec.to_xml``).
     adr : dict
-        ``sensordata`` address of each sensor of :data:`wmr_mj.mujoco_model.SENSORS`.
+        ``sensordata`` address of each sensor (name -> index).
+    rolling_radius_m : float
+        Distance from the wheel hub to the settled contact point [m] (the paper's ``r`` by default).
     """
 
     def __init__(self, spec, model, settled, rolling_radius_m):
@@ -68,8 +70,6 @@ def make_plant(scenario) -> Plant:
     it midway through the penetration) lies exactly ``r`` below the hub: the rolling radius
     is the paper's ``r`` although soft contacts sink in. ``"geometric"`` keeps radius ``r``.
     """
-    import mujoco
-
     from ..mujoco_model import build_spec, compile_spec, settle
 
     mj = scenario.mujoco

@@ -150,7 +150,7 @@ def test_metrics_from_the_log_equal_metrics_json_when_every_tick_is_logged(run_a
     m = rec.metrics["analytic"]
     assert m["samples"] == int(round(DURATION_S / 0.0005)) + 1
     for k in METRIC_KEYS:
-        assert m[k] == pytest.approx(metrics["metrics"][k], rel=1e-12, abs=0.0), k
+        assert m[k] == metrics["metrics"][k], k  # the logged doubles are the run's, exactly
 
 
 def test_metrics_at_the_default_rate(run100):

@@ -25,10 +25,12 @@ written last, ``wmr_mj.recording`` (``complete``: whether every message was writ
 compiled MJCF is attached as ``<engine>/compiled_model.xml`` when the engine reports it in
 ``TimeSeries.info["mjcf_xml"]``.
 
-The writer is the Foxglove SDK's (``foxglove-sdk``, Rust: about 1 microsecond a message against
-about 5 for the pure-Python ``mcap`` writer, which made the recording cost more than the MuJoCo
-run itself); the pure-Python ``mcap`` package reads the files back (``wmr-mj inspect``, tests).
-Chunks of 1 MiB, zstd-compressed, with message and chunk indexes and statistics.
+The messages' JSON text is assembled column-wise by Arrow (numbers in their shortest round-trip
+form, so the logged values are the run's doubles exactly), and written by the Foxglove SDK's
+MCAP writer (``foxglove-sdk``, Rust: under a microsecond a message against about 5 for the
+pure-Python ``mcap`` writer, which made the recording cost more than the MuJoCo run itself); the
+pure-Python ``mcap`` package reads the files back (``wmr-mj inspect``, tests). Chunks of 1 MiB,
+zstd-compressed, with message and chunk indexes and statistics.
 
 The file is written as ``.run.mcap.partial`` and renamed to ``run.mcap`` once finished; the writer
 is finished in a ``finally`` block, so an interruption while writing still leaves a valid file of
@@ -39,10 +41,13 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import time
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
 
 from .foxglove_schemas import FOXGLOVE_SCHEMAS, schema_bytes
 from .metrics import error_metrics
@@ -69,35 +74,36 @@ def frame_prefix(engine: str, n_engines: int) -> str:
     return "" if n_engines == 1 else f"{engine}/"
 
 
-def _stamp(t_ns: np.ndarray) -> tuple[list, list]:
-    return (list(map(str, (t_ns // 1_000_000_000).tolist())),
-            list(map(str, (t_ns % 1_000_000_000).tolist())))
+def _stamp(t_ns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return t_ns // 1_000_000_000, t_ns % 1_000_000_000
 
 
-def _exact(a) -> list[str]:
-    """Shortest round-trip text of each float (full double precision): the script channels."""
-    return list(map(repr, np.asarray(a, float).tolist()))
+def _text(a: np.ndarray) -> pa.Array:
+    """Each number of ``a`` as text: integers as such, floats in their shortest round-trip form
+    (Arrow's formatter, in C++: exact, and valid JSON for finite values, e.g. ``0``, ``1e-8``, ``4.25``)."""
+    return pc.cast(pa.array(np.ascontiguousarray(a)), pa.string())
 
 
-_G12 = "%.12g".__mod__
+def _fill(template: str, *columns: np.ndarray) -> list[bytes]:
+    """The ``%s`` fields of ``template`` filled row by row with the numbers of ``columns``, UTF-8 JSON.
 
-
-def _g12(a) -> list[str]:
-    """12 significant digits (below 1e-10 m on positions of 100 m): the drawing channels."""
-    return list(map(_G12, np.asarray(a, float).tolist()))
-
-
-def _fill(template: str, *columns: list[str]) -> list[bytes]:
-    """``template % row`` (``%s`` fields) for the rows of the text ``columns``, UTF-8 encoded.
-
-    Numbers are turned into text column by column first (much faster than ``%r`` row by row);
-    finite floats print as valid JSON numbers.
+    The text is assembled column-wise by Arrow (``binary_join_element_wise``), about five times
+    faster than Python string formatting row by row.
     """
-    return [(template % row).encode() for row in zip(*columns)]
+    parts = template.split("%s")
+    if len(parts) != len(columns) + 1:
+        raise ValueError(f"template has {len(parts) - 1} fields for {len(columns)} columns")
+    args: list = [parts[0]]
+    for col, lit in zip(columns, parts[1:]):
+        args += [_text(col), lit]
+    return pc.binary_join_element_wise(*args, "").cast(pa.binary()).to_pylist()
 
 
-def _pair(a: np.ndarray, fmt=_exact) -> list:
-    return [fmt(a[:, 0]), fmt(a[:, 1])]
+def _pair(a: np.ndarray) -> list:
+    return [a[:, 0], a[:, 1]]
+
+
+_FIELD_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
 def _channel_payloads(fr: LogFrames, params: RobotParams, n_engines: int) -> list[tuple[str, str, dict, list]]:
@@ -112,25 +118,23 @@ def _channel_payloads(fr: LogFrames, params: RobotParams, n_engines: int) -> lis
     tf_base = (ts + '"parent_frame_id":"world","child_frame_id":' + base
                + ',"translation":{"x":%s,"y":%s,"z":' + repr(r) + '},"rotation":{"x":0.0,"y":0.0,"z":%s,"w":%s}}')
     out.append((f"{P}/tf/base_link", "foxglove.FrameTransform", FOXGLOVE_SCHEMAS["foxglove.FrameTransform"],
-                _fill(tf_base, sec, nsec, _g12(fr.axle_xy[:, 0]), _g12(fr.axle_xy[:, 1]), _g12(yaw[:, 2]),
-                      _g12(yaw[:, 3]))))
+                _fill(tf_base, sec, nsec, fr.axle_xy[:, 0], fr.axle_xy[:, 1], yaw[:, 2], yaw[:, 3])))
     for j, (name, child, y) in enumerate((("wheel_right", wr, -b), ("wheel_left", wl, b))):
         qw = pitch_quaternion(fr.q2[:, j])
         tf_w = (ts + '"parent_frame_id":' + base + ',"child_frame_id":' + child
                 + ',"translation":{"x":0.0,"y":' + repr(y) + ',"z":0.0},"rotation":{"x":0.0,"y":%s,"z":0.0,"w":%s}}')
         out.append((f"{P}/tf/{name}", "foxglove.FrameTransform", FOXGLOVE_SCHEMAS["foxglove.FrameTransform"],
-                    _fill(tf_w, sec, nsec, _g12(qw[:, 1]), _g12(qw[:, 3]))))
+                    _fill(tf_w, sec, nsec, qw[:, 1], qw[:, 3])))
     pose_t = (ts + '"frame_id":"world","pose":{"position":{"x":%s,"y":%s,"z":' + repr(r)
               + '},"orientation":{"x":0.0,"y":0.0,"z":%s,"w":%s}}}')
     for topic, p in ((f"{P}/wmr/pose", fr.pose), (f"{P}/wmr/reference_pose", fr.ref_pose)):
         q = yaw_quaternion(p[:, 2])
         out.append((topic, "foxglove.PoseInFrame", FOXGLOVE_SCHEMAS["foxglove.PoseInFrame"],
-                    _fill(pose_t, sec, nsec, _g12(p[:, 0]), _g12(p[:, 1]), _g12(q[:, 2]), _g12(q[:, 3]))))
-    t_s = _exact(fr.t)
+                    _fill(pose_t, sec, nsec, p[:, 0], p[:, 1], q[:, 2], q[:, 3])))
+    t_s = fr.t
     err_t = ts + '"t_s":%s,"ex_m":%s,"ey_m":%s,"dist_m":%s,"heading_error_rad":%s}'
     out.append((f"{P}/wmr/tracking_error", "wmr_mj.TrackingError", PROJECT_SCHEMAS["wmr_mj.TrackingError"],
-                _fill(err_t, sec, nsec, t_s, _exact(fr.ex_m), _exact(fr.ey_m), _exact(fr.dist_m),
-                      _exact(fr.heading_error_rad))))
+                _fill(err_t, sec, nsec, t_s, fr.ex_m, fr.ey_m, fr.dist_m, fr.heading_error_rad)))
     pair = '{"right":%s,"left":%s}'
     wh_t = (ts + '"t_s":%s,"angle_rad":' + pair + ',"angle_ref_rad":' + pair + ',"rate_rad_s":' + pair
             + ',"rate_ref_rad_s":' + pair + '}')
@@ -140,21 +144,20 @@ def _channel_payloads(fr: LogFrames, params: RobotParams, n_engines: int) -> lis
     v_t = ts + '"t_s":%s,"commanded_v":' + pair + ',"feedforward_v":' + pair + ',"feedback_v":' + pair + '}'
     out.append((f"{P}/wmr/voltage", "wmr_mj.Voltage", PROJECT_SCHEMAS["wmr_mj.Voltage"],
                 _fill(v_t, sec, nsec, t_s, *_pair(fr.voltage), *_pair(fr.voltage_ff), *_pair(fr.voltage_fb))))
-    info = {k: v for k, v in fr.info.items() if np.all(np.isfinite(v))}
+    # engine extras: finite numeric per-tick arrays with plain field names
+    info = {k: v for k, v in fr.info.items() if _FIELD_NAME.match(k) and np.all(np.isfinite(v))}
     if info:
         fields = {k: (0 if v.ndim == 1 else v.shape[1]) for k, v in info.items()}
         schema = engine_info_schema(fr.engine, fields)
-        pieces = [ts + '"t_s":%s']
-        cols = [sec, nsec, t_s]
+        pieces, cols = [ts + '"t_s":%s'], [sec, nsec, t_s]
         for k, v in info.items():
             if v.ndim == 1:
-                pieces.append(f"{json.dumps(k)}:%s")
-                cols.append(_exact(v))
+                pieces.append(f'"{k}":%s')
+                cols.append(v)
             else:
-                pieces.append(f"{json.dumps(k)}:[" + ",".join(["%s"] * v.shape[1]) + "]")
-                cols.extend(_exact(v[:, i]) for i in range(v.shape[1]))
-        out.append((f"{P}/wmr/engine_info", schema["title"], schema,
-                    _fill((",".join(pieces) + "}").replace("%", "%%").replace("%%s", "%s"), *cols)))
+                pieces.append(f'"{k}":[' + ",".join(["%s"] * v.shape[1]) + "]")
+                cols.extend(v[:, i] for i in range(v.shape[1]))
+        out.append((f"{P}/wmr/engine_info", schema["title"], schema, _fill(",".join(pieces) + "}", *cols)))
     return out
 
 

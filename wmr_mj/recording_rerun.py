@@ -58,6 +58,9 @@ APPLICATION_ID = "wmr-mj"
 #: Colours per engine: (robot tint, trail, plots).
 _ENGINE_COLOURS = {"analytic": (0x1F77B4FF, 0x1F77B4FF), "mujoco": (0xFF7F0EFF, 0xFF7F0EFF)}
 _REF_COLOUR = 0x2CA02CFF
+#: Plot colour per series (last entity path component).
+_SERIES_COLOURS = {"ex_m": 0x1F77B4FF, "ey_m": 0xFF7F0EFF, "dist_m": 0x2CA02CFF, "right": 0xD62728FF,
+                   "left": 0x1F77B4FF, "right_ref": 0xFF9896FF, "left_ref": 0xAEC7E8FF}
 _ERR_COLOUR = 0xD62728FF
 
 
@@ -81,23 +84,43 @@ def entity_paths(engines: list[str]) -> dict[str, list[str]]:
     return out
 
 
-def blueprint(engines: list[str]) -> rrb.Blueprint:
-    """The layout the recording opens with: the 3D view beside three time-series views."""
+def blueprint(engines: list[str], bounds_xy: tuple | None = None, play_state: str | None = None) -> rrb.Blueprint:
+    """The layout the recording opens with.
+
+    Left: an overview of the whole path (camera above and behind the area ``bounds_xy`` =
+    ``((x_min, y_min), (x_max, y_max))`` [m]) and, in tabs, a camera following each robot; right:
+    the tracking errors, the commanded voltages and the wheel rates over simulation time. The
+    travelled trail shows everything up to the time cursor.
+    """
     trail_range = rrb.VisibleTimeRanges(timeline=TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
                                         end=rrb.TimeRangeBoundary.cursor_relative(seconds=0.0))
     overrides = {f"world/{e}/trail": [trail_range] for e in engines}
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Spatial3DView(name="robot (world, z up)", origin="world", overrides=overrides),
-            rrb.Vertical(
-                rrb.TimeSeriesView(name="tracking error of S [m]", origin="plots/tracking_error"),
-                rrb.TimeSeriesView(name="commanded voltage [V]", origin="plots/voltage"),
-                rrb.TimeSeriesView(name="wheel rate [rad/s]", origin="plots/wheel_rate"),
-            ),
-            column_shares=[3, 2],
+    eye = None
+    if bounds_xy is not None:
+        (x0, y0), (x1, y1) = bounds_xy
+        cx, cy, span = 0.5 * (x0 + x1), 0.5 * (y0 + y1), max(x1 - x0, y1 - y0, 1.0)
+        eye = rrb.EyeControls3D(position=[cx, cy - 0.9 * span, 0.8 * span], look_target=[cx, cy, 0.0],
+                                eye_up=[0.0, 0.0, 1.0])
+    overview = rrb.Spatial3DView(name="path (world, z up)", origin="world", overrides=overrides, eye_controls=eye)
+    # a camera riding with each robot: the view's origin is the robot's chassis frame, so the path,
+    # the ground and the trail move past it
+    follow = [rrb.Spatial3DView(name=f"riding with {e}", origin=f"world/{e}/base_link", contents=["/world/**"],
+                                overrides=overrides,
+                                eye_controls=rrb.EyeControls3D(position=[-1.8, -1.4, 1.1], look_target=[0.2, 0.0, 0.0],
+                                                               eye_up=[0.0, 0.0, 1.0]))
+              for e in engines]
+    parts = [rrb.Horizontal(
+        rrb.Vertical(overview, rrb.Tabs(*follow) if len(follow) > 1 else follow[0]),
+        rrb.Vertical(
+            rrb.TimeSeriesView(name="tracking error of S [m]", origin="plots/tracking_error"),
+            rrb.TimeSeriesView(name="commanded voltage [V]", origin="plots/voltage"),
+            rrb.TimeSeriesView(name="wheel rate [rad/s]", origin="plots/wheel_rate"),
         ),
-        collapse_panels=False,
-    )
+        column_shares=[3, 2],
+    )]
+    if play_state is not None:
+        parts.append(rrb.TimePanel(timeline=TIMELINE, play_state=play_state))
+    return rrb.Blueprint(*parts, collapse_panels=False)
 
 
 def _log_part(rec: rr.RecordingStream, path: str, part: Part, tint: int | None) -> None:
@@ -165,13 +188,16 @@ def _send_engine(rec: rr.RecordingStream, fr: LogFrames, params: RobotParams) ->
         f"plots/wheel_rate/{e}/right_ref": (fr.q2dot_ref[:, 0], f"{e} right reference"),
         f"plots/wheel_rate/{e}/left_ref": (fr.q2dot_ref[:, 1], f"{e} left reference"),
     }
+    shade = 1.0 if e != "mujoco" else 0.6  # MuJoCo's series darker, beside the analytic ones
     for path, (values, label) in series.items():
-        rec.log(path, rr.SeriesLines(names=label, widths=1.5), static=True)
+        base = _SERIES_COLOURS[path.rsplit("/", 1)[-1]]
+        rgb = [int(round(shade * ((base >> s_) & 0xFF))) for s_ in (24, 16, 8)]
+        rec.log(path, rr.SeriesLines(names=label, widths=1.5, colors=[[*rgb, 255]]), static=True)
         rec.send_columns(path, indexes=idx, columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
 
 
 def write_rrd(path: Path, frames: list[LogFrames], params: RobotParams, geometry: RobotGeometry,
-              recording_name: str) -> Path:
+              recording_name: str, play_state: str | None = None) -> Path:
     """Write the Rerun recording of one run.
 
     Parameters
@@ -185,6 +211,9 @@ def write_rrd(path: Path, frames: list[LogFrames], params: RobotParams, geometry
         Shapes of the robot.
     recording_name : str
         Shown by the viewer (e.g. the scenario name).
+    play_state : str or None
+        ``"paused"``, ``"playing"`` or ``"following"`` (time cursor at the end) for the viewer's time
+        panel; ``None`` leaves the viewer's default (play from the start).
 
     Returns
     -------
@@ -194,16 +223,16 @@ def write_rrd(path: Path, frames: list[LogFrames], params: RobotParams, geometry
     path = Path(path)
     tmp = path.with_name(f".{path.stem}.partial{path.suffix}")
     engines = [fr.engine for fr in frames]
+    xy = np.concatenate([np.vstack([fr.ref_pose[:, :2], fr.pose[:, :2]]) for fr in frames]) if frames else np.zeros((1, 2))
+    lo, hi = xy.min(axis=0) - 1.0, xy.max(axis=0) + 1.0
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
-    rec.save(str(tmp), default_blueprint=blueprint(engines))
+    rec.save(str(tmp), default_blueprint=blueprint(engines, (tuple(lo), tuple(hi)), play_state))
     complete = False
     try:
         rec.send_recording_name(recording_name)
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         rec.log("world/robot_geometry", rr.TextDocument(
             f"robot shapes from: {geometry.source}" + (f" ({geometry.note})" if geometry.note else "")), static=True)
-        xy = np.concatenate([np.vstack([fr.ref_pose[:, :2], fr.pose[:, :2]]) for fr in frames]) if frames else np.zeros((1, 2))
-        lo, hi = xy.min(axis=0) - 1.0, xy.max(axis=0) + 1.0
         rec.log("world/ground", rr.Boxes3D(centers=[[*(0.5 * (lo + hi)), -0.005]],
                                            half_sizes=[[*(0.5 * (hi - lo)), 0.005]], colors=[0xB4B4B4FF],
                                            fill_mode="solid"), static=True)

@@ -79,3 +79,15 @@ def test_compare_json_contract(tmp_path, capsys):
     assert cl["analytic"]["max_dist_m"] < 1e-3
     assert cl["mujoco"]["completed"] and cl["mujoco"]["max_dist_m"] < 0.05
     assert "max_odometry_drift_m" in cl["physics_added"]
+
+
+def test_odometry_of_the_analytic_run_is_its_pose(circle_setup):
+    """The dead-reckoning used for the 'unseen' error is exact where there is no slip."""
+    from wmr_mj.closed_loop_check import odometry_pose
+    from wmr_mj.engines.analytic import AnalyticEngine
+    from wmr_mj.open_loop_check import open_loop_setup
+
+    s = open_loop_setup(circle_setup, "chirp", 5.0)
+    ts = AnalyticEngine().run(s)
+    odo = odometry_pose(s, ts)
+    assert np.max(np.abs(odo - ts.pose)) < 1e-6

@@ -61,6 +61,17 @@ def generate_report(out_path: Path, figures_dir: Path | None = None, progress=No
         ts = AnalyticEngine().run(_quiet(sc.with_overrides(model={"variant": "paper_as_printed"})))
         printed[n] = run_metrics(ts, 0.0)
 
+    say("printed start heading and a 48 V supply")
+    from .engines.analytic import AnalyticEngine
+    from .engines.mujoco_engine import MujocoEngine
+
+    given_start, supply48 = {}, {}
+    for n, sc in scen.items():
+        ts = AnalyticEngine().run(_quiet(sc.with_overrides(simulation={"initial_heading": "given"})))
+        given_start[n] = run_metrics(ts, 0.0)
+        s48 = _quiet(sc.with_overrides(controller={"supply_voltage_v": 48.0}))
+        supply48[n] = {e.name: run_metrics(e.run(s48), 0.0) for e in (AnalyticEngine(), MujocoEngine())}
+
     figs = {}
     if figures_dir is not None:
         figures_dir.mkdir(parents=True, exist_ok=True)
@@ -194,13 +205,22 @@ def generate_report(out_path: Path, figures_dir: Path | None = None, progress=No
              f"(max wheel-angle error {results['paper_circle']['closed_loop']['physics_added']['max_wheel_angle_error_rad']:.2e} rad) "
              f"but the COM does not converge: final error {cm['final_dist_m']:.2e} m, odometry drift "
              f"{long_res['physics_added']['final_odometry_drift_m']:.2e} m after {LONG_RUN_S:.0f} s | sections 1 and 4 |")
-    L.append(f"| Tracking errors 0.23 m (circle) and 0.38 m (ellipse) | not reproduced: ours are "
-             f"{ca['max_dist_m']:.2e} m and {results['paper_ellipse']['closed_loop']['analytic']['max_dist_m']:.2e} m on "
-             f"the model | section 1 |")
+    gc, ge = given_start["paper_circle"], given_start["paper_ellipse"]
+    L.append(f"| Tracking errors 0.224 / 0.115 / 0.23 m (circle) and 0.0811 / 0.3797 / 0.38 m (ellipse) | not what the "
+             f"model gives from a feasible start: {ca['max_dist_m']:.2e} m and "
+             f"{results['paper_ellipse']['closed_loop']['analytic']['max_dist_m']:.2e} m. The circle's are reproduced by "
+             f"starting on the printed heading (which ignores the offset d of S): {gc['max_abs_ex_m']:.3f} / "
+             f"{gc['max_abs_ey_m']:.3f} / {gc['max_dist_m']:.3f} m; the ellipse's are not: {ge['max_abs_ex_m']:.3f} / "
+             f"{ge['max_abs_ey_m']:.3f} / {ge['max_dist_m']:.3f} m | section 1, "
+             f"`--set simulation.initial_heading=given` |")
     pe = results["paper_ellipse"]["closed_loop"]["analytic"]
     L.append(f"| The robot's real parameters drive the paths | the ellipse needs {pe['max_abs_voltage_v']:.0f} V and "
              f"{pe['max_abs_wheel_rate_rad_s']:.1f} rad/s at the wheel ({pe['max_abs_wheel_rate_rad_s'] * scen['paper_ellipse'].robot.N * 60 / (2 * np.pi):.0f} rpm at the motor); "
-             f"the circle {ca['max_abs_voltage_v']:.0f} V | section 1 |")
+             f"the circle {ca['max_abs_voltage_v']:.0f} V. On a 48 V supply (`--set controller.supply_voltage_v=48`) the "
+             f"circle still tracks (max distance error analytic {supply48['paper_circle']['analytic']['max_dist_m']:.2e} m, "
+             f"MuJoCo {supply48['paper_circle']['mujoco']['max_dist_m']:.2e} m) but the ellipse cannot be driven: "
+             f"{supply48['paper_ellipse']['analytic']['max_dist_m']:.1f} m analytic, "
+             f"{supply48['paper_ellipse']['mujoco']['max_dist_m']:.1f} m MuJoCo | section 1 |")
     L.append("")
     if figs:
         L.append("## Figures\n")

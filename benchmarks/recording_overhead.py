@@ -3,13 +3,15 @@
 For each engine: build the closed loop of the scenario, run the engine (timed), then write both
 recordings at the logging rate (timed) into a temporary folder, side by side in the same process;
 the overhead is ``recording wall time / engine wall time``. Repeated ``--repeat`` times, the
-median is printed. The one-time import of the recording libraries (rerun, mcap), which a fresh
+median is printed; ``both`` runs the two engines one after the other and records them into one
+file pair, as ``wmr-mj run --engine both`` does. The one-time import of the recording libraries
+(rerun, foxglove, pyarrow), which a fresh
 ``wmr-mj run`` process also pays, is timed before everything else and printed apart, with the
 overhead it adds to one run.
 
 Usage::
 
-    python benchmarks/recording_overhead.py [SCENARIO] [--engines analytic,mujoco] [--log-rate-hz 100]
+    python benchmarks/recording_overhead.py [SCENARIO] [--engines analytic,mujoco,both] [--log-rate-hz 100]
                                             [--repeat 3] [--json]
 
 Target (issue 5): at most 25 % of the run's wall time at the default rate (100 Hz).
@@ -30,14 +32,15 @@ from pathlib import Path
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenario", nargs="?", default=None, help="scenario .toml (default: the packaged paper_circle)")
-    ap.add_argument("--engines", default="analytic,mujoco", help="comma-separated engines to measure")
+    ap.add_argument("--engines", default="analytic,mujoco,both", help="comma-separated engines to measure")
     ap.add_argument("--log-rate-hz", type=float, default=None, help="logging rate (default: the scenario's, 100 Hz)")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
 
     t0 = time.perf_counter()
-    import mcap.writer  # noqa: F401
+    import foxglove  # noqa: F401
+    import pyarrow.compute  # noqa: F401
     import rerun  # noqa: F401
     import_s = time.perf_counter() - t0
 
@@ -54,28 +57,23 @@ def main(argv=None) -> int:
     rate = resolve_log_rate(setup, args.log_rate_hz)
     results = {}
     for name in [e.strip() for e in args.engines.split(",") if e.strip()]:
+        members = ["analytic", "mujoco"] if name == "both" else [name]
         try:
-            eng = get_engine(name)
+            engs = [get_engine(m) for m in members]
         except ConfigError as e:
             print(f"skipping {name}: {e}", file=sys.stderr)
             continue
         runs, recs, mcaps, rrds = [], [], [], []
         for _ in range(args.repeat):
             t0 = time.perf_counter()
-            ts = eng.run(setup)
+            series = {m: eng.run(setup) for m, eng in zip(members, engs)}
             runs.append(time.perf_counter() - t0)
-            with tempfile.TemporaryDirectory() as d:
-                t0 = time.perf_counter()
-                write_run_recordings(setup, {name: ts}, Path(d), mcap=True, rrd=True, log_rate_hz=rate)
-                recs.append(time.perf_counter() - t0)
-            with tempfile.TemporaryDirectory() as d:
-                t0 = time.perf_counter()
-                write_run_recordings(setup, {name: ts}, Path(d), mcap=True, rrd=False, log_rate_hz=rate)
-                mcaps.append(time.perf_counter() - t0)
-            with tempfile.TemporaryDirectory() as d:
-                t0 = time.perf_counter()
-                write_run_recordings(setup, {name: ts}, Path(d), mcap=False, rrd=True, log_rate_hz=rate)
-                rrds.append(time.perf_counter() - t0)
+            for store, mc, rd in ((recs, True, True), (mcaps, True, False), (rrds, False, True)):
+                with tempfile.TemporaryDirectory() as d:
+                    t0 = time.perf_counter()
+                    write_run_recordings(setup, series, Path(d), mcap=mc, rrd=rd, log_rate_hz=rate)
+                    store.append(time.perf_counter() - t0)
+        ts = series[members[0]]
         run_s, rec_s = statistics.median(runs), statistics.median(recs)
         results[name] = {
             "sim_time_s": float(ts.t[-1]), "ticks": len(ts), "log_rate_hz": rate,
@@ -83,12 +81,12 @@ def main(argv=None) -> int:
             "rrd_only_s": statistics.median(rrds), "overhead": rec_s / run_s,
             "overhead_with_imports": (rec_s + import_s) / run_s, "meets_25_percent": rec_s / run_s <= 0.25,
         }
-    out = {"scenario": sc.name, "repeat": args.repeat, "import_rerun_mcap_s": import_s, "engines": results}
+    out = {"scenario": sc.name, "repeat": args.repeat, "import_recording_libraries_s": import_s, "engines": results}
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
     print(f"{sc.name}: recording run.mcap + run.rrd at {rate:g} Hz, median of {args.repeat} "
-          f"(one-time import of rerun + mcap: {import_s:.3f} s)")
+          f"(one-time import of rerun, foxglove, pyarrow: {import_s:.3f} s)")
     print(f"{'engine':10s} {'sim [s]':>8s} {'run [s]':>9s} {'record [s]':>11s} {'mcap [s]':>9s} {'rrd [s]':>8s} "
           f"{'overhead':>9s} {'+imports':>9s}  <= 25 %")
     for name, r in results.items():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
@@ -29,7 +30,7 @@ def test_inspect_table(mcap_file, capsys):
         assert line in out
     assert "      51      50.00" in out  # 0 .. 1 s at 50 Hz
     assert "wmr_mj.run" in out and "scenario_toml" in out and "wmr_mj.git" in out
-    assert "metrics of analytic: recomputed from 51 logged samples" in out
+    assert re.search(r"metrics of analytic +recomputed from the log +over all ticks \(run\)\n +51 samples +2001 ticks", out)
 
 
 def test_inspect_json_metrics_are_recomputed_from_the_messages(mcap_file, capsys):

@@ -244,12 +244,13 @@ def _print_text(rec: Recording) -> None:
             "max_abs_wheel_rate_rad_s", "sim_time_s")
     for engine, m in rec.metrics.items():
         full = rec.metrics_all_ticks.get(engine, {})
-        print(f"metrics of {engine}: recomputed from {m['samples']} logged samples"
-              + ("  |  over all ticks, as the run stored them" if full else ""))
+        n_ticks = rec.metadata.get(f"wmr_mj.engine.{engine}", {}).get("n_ticks", "?")
+        print(f"metrics of {engine:17s} {'recomputed from the log':>24s}" + (f"  {'over all ticks (run)':>24s}" if full else ""))
+        print(f"  {'':26s} {str(m['samples']) + ' samples':>24s}" + (f"  {n_ticks + ' ticks':>24s}" if full else ""))
         for k in keys:
             if k in m:
-                right = f"  |  {full[k]:.9g}" if k in full else ""
-                print(f"  {k:26s} {m[k]:.9g}{right}")
+                right = f"  {full[k]:24.9g}" if k in full else ""
+                print(f"  {k:26s} {m[k]:24.9g}{right}")
 
 
 def cmd_inspect(args) -> int:

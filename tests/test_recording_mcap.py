@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 from pathlib import Path
@@ -217,6 +218,11 @@ def test_log_rate_from_the_cli_the_scenario_and_off_grid(circle_setup, tmp_path)
     assert sc.recording["log_rate_hz"] == 20.0
     idx = log_indices(ts.t, sc.recording["log_rate_hz"])
     assert len(idx) == 41 and idx[-1] == len(ts.t) - 1
+    d = tmp_path / "from_scenario"
+    d.mkdir()
+    write_run_recordings(dataclasses.replace(setup, scenario=sc), {"analytic": ts}, d, mcap=True, rrd=False,
+                         log_rate_hz=None)
+    assert read_recording(d / "run.mcap").metrics["analytic"]["samples"] == 41
 
 
 def test_no_mcap_flag(tmp_path):

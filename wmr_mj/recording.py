@@ -77,7 +77,8 @@ def write_run_recordings(setup: ClosedLoopSetup, series: dict[str, TimeSeries], 
     out_dir = Path(out_dir)
     rate = resolve_log_rate(setup, log_rate_hz)
     engines = list(series)
-    frames = [sample(series[e], setup.params, rate) for e in engines]
+    frames = [fr for fr in (sample(series[e], setup.params, rate) for e in engines) if len(fr)]
+    engines = [fr.engine for fr in frames]  # an engine that stopped before its first tick has nothing to record
     artifacts: dict[str, str] = {}
     if not frames or not (mcap or rrd):
         return artifacts

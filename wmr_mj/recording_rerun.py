@@ -1,7 +1,7 @@
 """Rerun recording of a run (``run.rrd``): the robot in 3D, paths, errors and plots, with a blueprint.
 
 Everything is sent column-wise (``RecordingStream.send_columns``) on the timeline ``sim_time``
-(simulation time, a duration in seconds), after the run, from the time series sampled at the
+(simulation time, a duration: the MCAP log times in nanoseconds), after the run, from the time series sampled at the
 logging rate. Entity paths, with ``E`` the engine name (``analytic``, ``mujoco``; both sit side
 by side in one recording for ``--engine both``):
 
@@ -27,6 +27,8 @@ entity                                 content
 
 The shapes come from :func:`wmr_mj.robot_geometry.robot_geometry` (the compiled MuJoCo model, or
 simple shapes from the parameters); the static text entity ``world/robot_geometry`` says which.
+The blueprint (:func:`blueprint`) opens an overview of the path, a camera riding with each robot
+(a 3D view whose origin is its ``base_link``) and three time-series views.
 
 The file is written as ``.run.partial.rrd`` and renamed to ``run.rrd`` once the stream is
 flushed and closed (in a ``finally`` block, so an interruption while sending leaves a readable
@@ -56,7 +58,7 @@ TIMELINE = "sim_time"
 APPLICATION_ID = "wmr-mj"
 
 #: Colours per engine: (robot tint, trail, plots).
-_ENGINE_COLOURS = {"analytic": (0x1F77B4FF, 0x1F77B4FF), "mujoco": (0xFF7F0EFF, 0xFF7F0EFF)}
+_ENGINE_COLOURS = {"analytic": (0x9EC9F0FF, 0x1F77B4FF), "mujoco": (0xFF7F0EFF, 0xFF7F0EFF)}
 _REF_COLOUR = 0x2CA02CFF
 #: Plot colour per series (last entity path component).
 _SERIES_COLOURS = {"ex_m": 0x1F77B4FF, "ey_m": 0xFF7F0EFF, "dist_m": 0x2CA02CFF, "right": 0xD62728FF,
@@ -106,7 +108,7 @@ def blueprint(engines: list[str], bounds_xy: tuple | None = None, play_state: st
     # the ground and the trail move past it
     follow = [rrb.Spatial3DView(name=f"riding with {e}", origin=f"world/{e}/base_link", contents=["/world/**"],
                                 overrides=overrides,
-                                eye_controls=rrb.EyeControls3D(position=[-1.8, -1.4, 1.1], look_target=[0.2, 0.0, 0.0],
+                                eye_controls=rrb.EyeControls3D(position=[-1.3, -1.0, 0.75], look_target=[0.2, 0.0, 0.0],
                                                                eye_up=[0.0, 0.0, 1.0]))
               for e in engines]
     parts = [rrb.Horizontal(
@@ -150,7 +152,8 @@ def _log_robot(rec: rr.RecordingStream, engine: str, geom: RobotGeometry, tint: 
         base = f"world/{engine}/base_link" + ("/chassis" if part.link == "chassis" else f"/{part.link}")
         key = f"{base}/{part.name}"
         used[key] = used.get(key, 0) + 1
-        _log_part(rec, key if used[key] == 1 else f"{key}_{used[key]}", part, tint)
+        # the tint marks the chassis only: tyres and their turn markers keep their colours
+        _log_part(rec, key if used[key] == 1 else f"{key}_{used[key]}", part, tint if part.link == "chassis" else None)
 
 
 def _send_engine(rec: rr.RecordingStream, fr: LogFrames, params: RobotParams) -> None:
@@ -242,8 +245,9 @@ def write_rrd(path: Path, frames: list[LogFrames], params: RobotParams, geometry
                                                                              np.full(len(rp), 0.001)])],
                                                             colors=[_REF_COLOUR], radii=[0.004]), static=True)
         for fr in frames:
-            tint = None if len(frames) == 1 else _ENGINE_COLOURS.get(fr.engine, (None,))[0]
-            _log_robot(rec, fr.engine, geometry, tint if fr.engine != "mujoco" else None)
+            # side by side, the MuJoCo robot keeps the model's colours and the others get a light tint
+            tint = None if len(frames) == 1 or fr.engine == "mujoco" else _ENGINE_COLOURS.get(fr.engine, (0xC5B0D5FF,))[0]
+            _log_robot(rec, fr.engine, geometry, tint)
             _send_engine(rec, fr, params)
         complete = True
     finally:

@@ -341,9 +341,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="no progress messages")
     p.set_defaults(func=cmd_report)
 
-    p = sub.add_parser("inspect", help="channels, metadata and recomputed metrics of a run.mcap")
+    p = sub.add_parser("inspect", help="channels, metadata and recomputed metrics of a run.mcap; or compare two")
     p.add_argument("file", help="a .mcap file written by 'wmr-mj run'")
     p.add_argument("--json", action="store_true")
+    p.add_argument("--against", metavar="OTHER.mcap", help="compare with a second recording (metrics and series)")
     p.set_defaults(func=cmd_inspect)
 
     p = sub.add_parser("bench", help="closed-loop MuJoCo steps/s against bare mujoco.rollout stepping")

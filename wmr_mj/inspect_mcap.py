@@ -254,7 +254,12 @@ def _print_text(rec: Recording) -> None:
 
 
 def cmd_inspect(args) -> int:
-    """Entry of ``wmr-mj inspect``: ``args.file`` (a .mcap), ``args.json`` (print one JSON object)."""
+    """Entry of ``wmr-mj inspect``: ``args.file`` (a .mcap), ``args.json`` (print one JSON object),
+    ``args.against`` (a second .mcap: compare the two, see :mod:`wmr_mj.compare_recordings`)."""
+    if getattr(args, "against", None):
+        from .compare_recordings import cmd_inspect_against
+
+        return cmd_inspect_against(args)
     rec = read_recording(args.file)
     if getattr(args, "json", False):
         print(json.dumps(_as_json(rec), indent=2))

@@ -101,18 +101,28 @@ def contact_sweep(sc: Scenario, duration_s: float, profiles=("scenario_ff", "chi
 
 
 def compare_all(sc: Scenario, n_states: int = 1000, open_loop_s: float = 10.0, sweep: bool = False,
-                sweep_s: float = 10.0, keep_series: bool = False) -> dict:
-    """All three checks of one scenario (the JSON of ``wmr-mj compare``)."""
+                sweep_s: float = 10.0, keep_series: bool = False, progress=None) -> dict:
+    """All three checks of one scenario (the JSON of ``wmr-mj compare``).
+
+    ``progress``, if given, is called with the fraction done (0..1) after each check.
+    """
     from .closed_loop_check import closed_loop_comparison
 
+    stages = 4 if sweep else 3
+    tick = (lambda i: progress(i / stages)) if progress else (lambda i: None)
+    tick(0)
     setup = _quiet_setup(sc)
     out = {"scenario": sc.name, "structural": structural_section(sc, n_states)}
+    tick(1)
     out["open_loop"], ol_series = open_loop_section(setup, open_loop_s, keep_series)
+    tick(2)
     cl = closed_loop_comparison(setup)
     series = cl.pop("series")
     out["closed_loop"] = cl
+    tick(3)
     if sweep:
         out["contact_sweep"] = contact_sweep(sc, sweep_s)
+        tick(4)
     if keep_series:
         out["_series"] = {"open_loop": ol_series, "closed_loop": series, "setup": setup}
     return out
@@ -180,7 +190,10 @@ def cmd_compare(args) -> int:
 
     sc = _load(args)
     out_dir = _prepare_out_dir(args.out, sc.name, "compare", args.force) if args.out else None
-    res = compare_all(sc, sweep=getattr(args, "sweep", False), keep_series=out_dir is not None)
+    from .cli import ProgressBar, _progress_enabled
+
+    bar = ProgressBar(f"compare {sc.name}", _progress_enabled(args))
+    res = compare_all(sc, sweep=getattr(args, "sweep", False), keep_series=out_dir is not None, progress=bar)
     artifacts = {}
     if out_dir is not None:
         figs = write_figures(res, out_dir)

@@ -94,6 +94,19 @@ BAD = {
     "variant": ('[model]\nvariant = "exact"\n', "model.variant"),
     "section_not_table": ("simulation = 3\n", "simulation"),
     "bad_toml": ("[simulation\n", "not valid TOML"),
+    "huge_number": ("[robot]\nb_m = 1e308\n", "robot.b_m"),
+    "huge_gamma": ("[design]\ngamma = 1e308\n", "design.gamma"),
+    "tiny_period": ("[simulation]\ncontrol_period_s = 1e-300\nphysics_timestep_s = 1e-300\n", "simulation.control_period_s"),
+    "too_many_ticks": ("[simulation]\nduration_s = 1e5\ncontrol_period_s = 1e-4\nphysics_timestep_s = 1e-4\n",
+                       "simulation.duration_s"),
+    "singular_Q0": ("[design]\nQ0 = [[-1e-300, 0.0], [0.0, -1e-300]]\n", "design.Q0"),
+    "singular_R": ("[design]\nR = [[1.0, 0.0], [0.0, 1e-300]]\n", "design.R"),
+    "paper_W_singular": ("[paper]\nW = [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,0]]\ngamma = 3.0\n", "paper.W"),
+    "S_behind_axle": ("[robot]\nd_m = -0.1\n", "robot.d_m"),
+    "n_points_huge": ("[design]\nn_points = 100000000\n", "design.n_points"),
+    "solref_mixed": ("[mujoco]\nsolref = [-1.0, 1.0]\n", "mujoco.solref"),
+    "solimp_bad": ("[mujoco]\nsolimp = [2.0, 2.0, 2.0, 2.0, 2.0]\n", "mujoco.solimp"),
+    "initial_heading_needs_given": ('[simulation]\ninitial_heading = "given"\n', "simulation.initial_heading"),
 }
 
 
@@ -137,3 +150,31 @@ def test_set_overrides_are_validated_like_the_file(capsys):
         assert main(["design", str(CIRCLE), "--set", bad]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and needle in err[0]
+
+
+def test_out_that_cannot_be_created_is_a_one_line_error(capsys):
+    assert main(["run", str(CIRCLE), "--out", "/proc/wmr-mj-cannot-exist/x", "--no-mcap", "--no-rrd"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("wmr-mj: error: --out")
+
+
+def test_diverged_run_exits_3_and_keeps_what_ran(tmp_path, capsys):
+    """A control period far above the stability limit diverges: exit code 3, metrics of what ran."""
+    out = tmp_path / "o"
+    rc = main(["run", str(CIRCLE), "--out", str(out), "--json", "--no-mcap", "--no-rrd",
+               "--set", "simulation.control_period_s=0.004", "--set", "simulation.duration_s=5"])
+    assert rc == 3
+    js = json.loads(capsys.readouterr().out)
+    assert js["metrics"]["completed"] is False and js["metrics"]["sim_time_s"] < 5.0
+    assert json.loads((out / "metrics.json").read_text())["metrics"]["completed"] is False
+
+
+def test_overrides_stack_on_earlier_overrides(circle_scenario):
+    """with_overrides keeps every earlier override (--set and programmatic), merged table by table."""
+    from wmr_mj.overrides import apply_overrides
+
+    sc = apply_overrides(circle_scenario, ["robot.m_p_kg=40", "mujoco.bodies.chassis.mass_kg=41"])
+    sc2 = sc.with_overrides(mujoco={"castor": "swivel", "bodies": {"wheel_left": {"mass_kg": 2.0}}})
+    assert sc2.robot.m_p_kg == 40.0
+    assert sc2.mujoco["castor"] == "swivel"
+    assert set(sc2.mujoco["bodies"]) == {"chassis", "wheel_left"}

@@ -91,3 +91,13 @@ def test_odometry_of_the_analytic_run_is_its_pose(circle_setup):
     ts = AnalyticEngine().run(s)
     odo = odometry_pose(s, ts)
     assert np.max(np.abs(odo - ts.pose)) < 1e-6
+
+
+def test_structural_section_keeps_overrides_when_it_switches_to_the_ball_castor(circle_scenario):
+    """compare builds the ball-castor plant for the structural check without losing other overrides."""
+    from wmr_mj.compare import structural_section
+    from wmr_mj.overrides import apply_overrides
+
+    sc = apply_overrides(circle_scenario, ["mujoco.castor=swivel", "robot.m_p_kg=40"])
+    s = structural_section(sc, n_states=50)
+    assert s["max_rel_err_mass"] <= 1e-6 and s["max_rel_err_bias"] <= 1e-6

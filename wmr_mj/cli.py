@@ -21,6 +21,7 @@ from .errors import ConfigError
 __all__ = ["main"]
 
 EXIT_BAD_INPUT = 2
+EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130
 
 
@@ -88,7 +89,10 @@ def _prepare_out_dir(out: str | None, scenario_name: str, engine: str, force: bo
         raise ConfigError(f"--out: {d} exists and is not a directory")
     if d.exists() and any(d.iterdir()) and not force:
         raise ConfigError(f"--out: {d} already holds files; pass --force to overwrite them")
-    d.mkdir(parents=True, exist_ok=True)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ConfigError(f"--out: cannot create {d}: {e.strerror or e}") from None
     return d
 
 
@@ -130,7 +134,7 @@ def design_json(scenario) -> dict:
     }
     p = scenario.paper
     paper = {k: p[k] for k in ("W", "K", "gamma") if k in p}
-    if "K" in p:
+    if "K" in p and np.any(np.abs(p["K"]) > 1e-9):
         Kp = p["K"]
         nz = np.abs(Kp) > 1e-9
         rel = np.abs(d.K - Kp)[nz] / np.abs(Kp)[nz]
@@ -205,8 +209,8 @@ def cmd_run(args) -> int:
     from .scenario import load_scenario
 
     sc = _load(args)
-    if args.log_rate_hz is not None and not (np.isfinite(args.log_rate_hz) and args.log_rate_hz > 0):
-        raise ConfigError(f"--log-rate-hz: must be a positive number, got {args.log_rate_hz}")
+    if args.log_rate_hz is not None and not (np.isfinite(args.log_rate_hz) and 0 < args.log_rate_hz <= 1e5):
+        raise ConfigError(f"--log-rate-hz: must be a number in (0, 1e5], got {args.log_rate_hz}")
     engines = ["analytic", "mujoco"] if args.engine == "both" else [args.engine]
     if "mujoco" in engines:
         from .engines import get_engine
@@ -249,7 +253,15 @@ def cmd_run(args) -> int:
         _print_metrics_table(sc, results)
         for k, v in artifacts.items():
             print(f"{k:>8s}: {v}")
-    return EXIT_INTERRUPTED if interrupted else 0
+    if interrupted:
+        return EXIT_INTERRUPTED
+    diverged = [n for n, (ts, _) in results.items() if ts.info.get("stop_reason") == "diverged"]
+    if diverged:
+        print(f"wmr-mj: the {', '.join(diverged)} run diverged at t = "
+              f"{min(results[n][0].t[-1] for n in diverged):.4g} s (metrics and recordings cover what ran)",
+              file=sys.stderr)
+        return EXIT_DIVERGED
+    return 0
 
 
 def _print_metrics_table(sc, results) -> None:
@@ -361,6 +373,12 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except ConfigError as e:
         print(f"wmr-mj: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except (np.linalg.LinAlgError, OverflowError, FloatingPointError, MemoryError) as e:
+        # numbers the validator let through but the numerics cannot take (extreme magnitudes)
+        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        print(f"wmr-mj: error: numerical failure ({type(e).__name__}: {msg}); the scenario's values are "
+              f"outside a workable range", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("wmr-mj: interrupted", file=sys.stderr)

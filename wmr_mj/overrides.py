@@ -7,6 +7,7 @@ validated exactly like a scenario file, so a bad override gives the same one-lin
 
 from __future__ import annotations
 
+import copy
 import tomllib
 from typing import Iterable
 
@@ -45,7 +46,7 @@ def apply_overrides(scenario: Scenario, assignments: Iterable[str]) -> Scenario:
     assignments = list(assignments or [])
     if not assignments:
         return scenario
-    raw = tomllib.loads(scenario.text) if scenario.text else {}
+    raw = copy.deepcopy(scenario.raw)
     for a in assignments:
         parts, value = parse_assignment(a)
         _merge(raw, parts, value, a)

@@ -8,6 +8,7 @@ whose symmetric part is not negative definite, and a missing file raise
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import tomllib
@@ -26,15 +27,34 @@ from .references import SHAPES
 __all__ = ["Scenario", "load_scenario", "SECTIONS", "packaged_scenario", "DEFAULT_SCENARIO"]
 
 DEFAULT_SCENARIO = "paper_circle"
+#: Largest number of control ticks of one run (the time series is held in memory).
+MAX_TICKS = 2e7
 
 
 # ---------------------------------------------------------------- value checkers
+#: No number in a scenario may exceed this in magnitude (SI units): beyond it the numerics overflow.
+MAX_MAGNITUDE = 1e9
+
+
 def _num(key: str, v: Any) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ConfigError(f"{key}: must be a number, got {type(v).__name__} {v!r}")
     if not math.isfinite(v):
         raise ConfigError(f"{key}: must be finite, got {v!r}")
+    if abs(v) > MAX_MAGNITUDE:
+        raise ConfigError(f"{key}: {v!r} is out of range (|value| <= {MAX_MAGNITUDE:g})")
     return float(v)
+
+
+def within(lo: float, hi: float, lo_open: bool = False) -> Callable[[str, Any], float]:
+    """A number in ``[lo, hi]`` (``(lo, hi]`` with ``lo_open``)."""
+    def check(key, v):
+        x = _num(key, v)
+        if (x <= lo if lo_open else x < lo) or x > hi:
+            raise ConfigError(f"{key}: must be in {'(' if lo_open else '['}{lo:g}, {hi:g}], got {v!r}")
+        return x
+
+    return check
 
 
 def real(key, v):
@@ -53,6 +73,12 @@ def nonneg(key, v):
     if x < 0:
         raise ConfigError(f"{key}: must be >= 0, got {v!r}")
     return x
+
+
+def _bounded_int(key, v, lo: int, hi: int) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+        raise ConfigError(f"{key}: must be a whole number in [{lo}, {hi}], got {v!r}")
+    return int(v)
 
 
 def pos_int(key, v):
@@ -112,8 +138,16 @@ class Key:
     doc: str = ""
 
 
-_robot_fields = {f.name: Key(positive if f.name not in ("d_m", "delta_m") else real, f.default, "RobotParams field")
-                 for f in dataclasses.fields(RobotParams)}
+def _robot_check(name: str):
+    if name == "d_m":
+        # S behind the axle (d < 0) makes the heading dynamics of a forward-driving reference unstable
+        return within(0.0, 10.0)
+    if name == "delta_m":
+        return within(-10.0, 10.0)
+    return positive
+
+
+_robot_fields = {f.name: Key(_robot_check(f.name), f.default, "RobotParams field") for f in dataclasses.fields(RobotParams)}
 
 _shape_keys: dict[str, dict[str, Key]] = {}
 for _name, _cls in SHAPES.items():
@@ -121,8 +155,10 @@ for _name, _cls in SHAPES.items():
     for f in dataclasses.fields(_cls):
         if f.name == "direction":
             ks[f.name] = Key(choice("clockwise", "counterclockwise"), f.default)
-        elif f.name.endswith(("_s", "radius_m", "semi_axis_x_m", "semi_axis_y_m", "amplitude_x_m", "amplitude_y_m", "speed_mps")):
-            ks[f.name] = Key(positive, f.default)
+        elif f.name == "speed_mps":
+            ks[f.name] = Key(within(0.0, 100.0, lo_open=True), f.default)
+        elif f.name.endswith(("_s", "radius_m", "semi_axis_x_m", "semi_axis_y_m", "amplitude_x_m", "amplitude_y_m")):
+            ks[f.name] = Key(within(0.0, 1e6, lo_open=True), f.default)
         else:
             ks[f.name] = Key(real, f.default)
     _shape_keys[_name] = ks
@@ -138,6 +174,25 @@ def choice_int(*allowed: int) -> Callable[[str, Any], int]:
 
 
 # ---------------------------------------------------------------- [mujoco] checkers
+def solref(key, v):
+    """MuJoCo's solref: (timeconst [s], dampratio), both > 0, or (-stiffness, -damping), both < 0."""
+    a, b = vector(2)(key, v)
+    if not ((a > 0 and b > 0) or (a < 0 and b < 0)):
+        raise ConfigError(f"{key}: must be two positive numbers (timeconst [s], dampratio) or two negative "
+                          f"numbers (-stiffness, -damping), got {v!r}")
+    return [a, b]
+
+
+def solimp(key, v):
+    """MuJoCo's solimp: (dmin, dmax, width [m], midpoint, power) with 0 < dmin, dmax < 1, width > 0,
+    0 < midpoint < 1, power >= 1."""
+    d0, d1, w, mid, pw = vector(5)(key, v)
+    if not (0 < d0 < 1 and 0 < d1 < 1 and w > 0 and 0 < mid < 1 and pw >= 1):
+        raise ConfigError(f"{key}: must be (dmin, dmax, width, midpoint, power) with 0 < dmin, dmax < 1, "
+                          f"width > 0, 0 < midpoint < 1, power >= 1, got {v!r}")
+    return [d0, d1, w, mid, pw]
+
+
 def nonneg_int(key, v):
     if isinstance(v, bool) or not isinstance(v, int) or v < 0:
         raise ConfigError(f"{key}: must be a whole number >= 0, got {v!r}")
@@ -195,8 +250,8 @@ MUJOCO_KEYS: dict[str, Key] = {
     "wheel_shape": Key(choice("sphere", "cylinder"), "sphere", "wheel collision geom"),
     "wheel_width_m": Key(positive, 0.04, "width of a cylinder wheel [m]"),
     "wheel_friction": Key(positive, 1.0, "sliding friction coefficient of the wheel contacts"),
-    "solref": Key(vector(2), None, "contact solref (timeconst [s], dampratio) of wheels and castor"),
-    "solimp": Key(vector(5), None, "contact solimp of wheels and castor"),
+    "solref": Key(lambda k, v: solref(k, v), None, "contact solref (timeconst [s], dampratio) of wheels and castor"),
+    "solimp": Key(lambda k, v: solimp(k, v), None, "contact solimp of wheels and castor"),
     "friction_timeconst_s": Key(positive, None, "time constant of the wheels' friction rows [s]; "
                                 "default 2 * physics_timestep_s"),
     "cone": Key(choice("elliptic", "pyramidal"), "elliptic"),
@@ -210,11 +265,12 @@ MUJOCO_KEYS: dict[str, Key] = {
     "encoder_angle_noise_rad": Key(nonneg, 0.0, "std of Gaussian noise on wheel angles [rad]"),
     "encoder_rate_noise_rad_s": Key(nonneg, 0.0, "std of Gaussian noise on wheel rates [rad/s]"),
     "noise_seed": Key(any_int, 0, "seed of the encoder noise"),
-    "settle_s": Key(positive, 0.25, "time the robot settles on its contacts before t = 0 [s]"),
+    "settle_s": Key(within(0.0, 10.0, lo_open=True), 0.25, "time the robot settles on its contacts before t = 0 [s]"),
     "bodies": Key(named_tables({"mass_kg": positive, "com_m": vector(3), "inertia_kgm2": vector(3, positive)}),
                   None, "per-body overrides applied after the builder (plant/model mismatch)"),
     "geoms": Key(named_tables({"friction": vector(3, nonneg), "condim": choice_int(1, 3, 4, 6),
-                               "priority": any_int, "solref": vector(2), "solimp": vector(5)}),
+                               "priority": any_int, "solref": lambda k, v: solref(k, v),
+                               "solimp": lambda k, v: solimp(k, v)}),
                  None, "per-geom contact overrides"),
 }
 
@@ -231,14 +287,14 @@ SECTIONS: dict[str, dict[str, Key]] = {
     "reference": {
         "shape": Key(choice(*SHAPES), "circle"),
         "given_heading": Key(choice("paper", "none"), "none", "check the paper's printed heading"),
-        "warmup_s": Key(positive, 10.0, "heading integration starts this long before t = 0"),
+        "warmup_s": Key(within(0.0, 1e4, lo_open=True), 10.0, "heading integration starts this long before t = 0"),
         # shape parameters are checked against the chosen shape below
         **{k: Key(lambda key, v: v) for ks in _shape_keys.values() for k in ks},
     },
     "simulation": {
-        "duration_s": Key(positive, 50.0),
-        "control_period_s": Key(positive, 0.0005),
-        "physics_timestep_s": Key(positive, 0.0005),
+        "duration_s": Key(within(0.0, 1e5, lo_open=True), 50.0),
+        "control_period_s": Key(within(1e-6, 1.0), 0.0005),
+        "physics_timestep_s": Key(within(1e-6, 0.1), 0.0005),
         "initial_offset_x_m": Key(real, 0.0),
         "initial_offset_y_m": Key(real, 0.0),
         "initial_offset_phi_rad": Key(real, 0.0),
@@ -250,8 +306,8 @@ SECTIONS: dict[str, dict[str, Key]] = {
         "Q0": Key(matrix(2, 2), [[-20.0, 15.0], [13.0, -20.0]]),
         "R": Key(matrix(2, 2), [[1.0, 0.0], [0.0, 1.0]]),
         "gamma": Key(positive_or("computed"), "computed"),
-        "gamma_factor": Key(positive, 1.05),
-        "n_points": Key(pos_int, 500),
+        "gamma_factor": Key(within(1.0, 1e3, lo_open=True), 1.05),
+        "n_points": Key(lambda k, v: _bounded_int(k, v, 1, 100000), 500),
         "model_variant": Key(choice(*VARIANTS, "same"), "same", "model the design linearises"),
     },
     "controller": {
@@ -268,7 +324,7 @@ SECTIONS: dict[str, dict[str, Key]] = {
     },
     "mujoco": MUJOCO_KEYS,
     "recording": {
-        "log_rate_hz": Key(positive, 100.0, "rate of run.mcap and run.rrd, independent of the physics rate [Hz]"),
+        "log_rate_hz": Key(within(0.0, 1e5, lo_open=True), 100.0, "rate of run.mcap and run.rrd, independent of the physics rate [Hz]"),
     },
 }
 
@@ -288,6 +344,8 @@ class Scenario:
     model_variant : str
     reference, simulation, design, controller, paper, mujoco, recording : dict
         Validated sections with defaults filled in.
+    raw : dict
+        The TOML data the scenario was validated from, overrides included.
     """
 
     name: str
@@ -303,6 +361,7 @@ class Scenario:
     mujoco: dict
     recording: dict
     description: str = ""
+    raw: dict = field(default_factory=dict, repr=False)
 
     @property
     def design_variant(self) -> str:
@@ -315,11 +374,21 @@ class Scenario:
         return {k: self.reference[k] for k in keys if k in self.reference}
 
     def with_overrides(self, **sections: dict) -> "Scenario":
-        """A copy with some keys of some sections replaced (validated like the file)."""
-        raw = tomllib.loads(self.text) if self.text else {}
-        for sec, vals in sections.items():
-            raw.setdefault(sec, {}).update(vals)
+        """A copy with some keys of some sections replaced, on top of every override this scenario
+        already carries, merged table by table (validated like the file)."""
+        raw = copy.deepcopy(self.raw)
+        deep_merge(raw, sections)
         return _validate(raw, self.path, self.text)
+
+
+def deep_merge(dst: dict, src: dict) -> dict:
+    """Merge ``src`` into ``dst`` table by table (nested dicts merge, other values replace)."""
+    for k, v in src.items():
+        if isinstance(v, dict) and isinstance(dst.get(k), dict):
+            deep_merge(dst[k], v)
+        else:
+            dst[k] = copy.deepcopy(v)
+    return dst
 
 
 def _check_section(sec: str, raw: dict) -> dict:
@@ -380,6 +449,10 @@ def _validate(raw: dict, path: Path | None, text_: str) -> Scenario:
             f"({sim['control_period_s']} / {sim['physics_timestep_s']} = {ratio:.6g})")
     if sim["control_period_s"] > sim["duration_s"]:
         raise ConfigError("simulation.control_period_s: must not exceed simulation.duration_s")
+    if sim["duration_s"] / sim["control_period_s"] > MAX_TICKS:
+        raise ConfigError(f"simulation.duration_s: {sim['duration_s']:g} s at a control period of "
+                          f"{sim['control_period_s']:g} s is more than {MAX_TICKS:g} control ticks; "
+                          f"shorten the run or lengthen the period")
 
     des = sections["design"]
     eF = np.linalg.eigvals(des["F"])
@@ -391,13 +464,24 @@ def _validate(raw: dict, path: Path | None, text_: str) -> Scenario:
     R = des["R"]
     if np.max(np.abs(R - R.T)) > 0 or np.min(np.linalg.eigvalsh(R)) <= 0:
         raise ConfigError("design.R: must be symmetric positive definite")
-    if des["gamma_factor"] <= 1.0:
-        raise ConfigError(f"design.gamma_factor: must be > 1, got {des['gamma_factor']}")
+    for mkey, M in (("design.Q0", 0.5 * (des["Q0"] + des["Q0"].T)), ("design.R", R)):
+        ev = np.abs(np.linalg.eigvalsh(M))
+        if ev.min() < 1e-9 or ev.max() / ev.min() > 1e9:
+            raise ConfigError(f"{mkey}: too close to singular (eigenvalue magnitudes {ev.min():.3g} .. {ev.max():.3g}; "
+                              f"need >= 1e-9 and a ratio <= 1e9)")
+    if np.max(-eF.real) / np.min(-eF.real) > 1e9:
+        raise ConfigError("design.F: eigenvalues too far apart (ratio of real parts > 1e9)")
+    pap = sections["paper"]
+    if "W" in pap:
+        W = pap["W"]
+        if np.max(np.abs(W - W.T)) > 1e-9 * np.max(np.abs(W)) or np.min(np.linalg.eigvalsh(0.5 * (W + W.T))) <= 0:
+            raise ConfigError("paper.W: must be symmetric positive definite (the paper's W is)")
 
     return Scenario(
         name=name, path=path, text=text_, robot=robot, model_variant=sections["model"]["variant"],
         reference=ref, simulation=sim, design=des, controller=sections["controller"], paper=sections["paper"],
         mujoco=sections["mujoco"], recording=sections["recording"], description=top.get("description", ""),
+        raw=copy.deepcopy(raw),
     )
 
 

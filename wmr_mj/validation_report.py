@@ -230,7 +230,6 @@ def generate_report(out_path: Path, figures_dir: Path | None = None, progress=No
                 L.append(f"![{n}: {Path(pth).stem}]({rel.as_posix()})\n")
     text = "\n".join(L) + "\n"
     tmp = out_path.with_name(f".{out_path.name}.partial")
-    out_path.parent.mkdir(parents=True, exist_ok=True)
     tmp.write_text(text, encoding="utf-8")
     tmp.replace(out_path)
     return text
@@ -241,9 +240,15 @@ def cmd_report(args) -> int:
     from .errors import ConfigError
 
     out = Path(args.out)
+    if out.is_dir():
+        raise ConfigError(f"--out: {out} is a directory, expected a .md file")
     if out.exists() and not args.force:
         raise ConfigError(f"--out: {out} exists; pass --force to regenerate it")
+    if not out.parent.is_dir():
+        raise ConfigError(f"--out: the folder {out.parent} does not exist")
     figs = Path(args.figures) if args.figures else None
+    if figs is not None and figs.exists() and not figs.is_dir():
+        raise ConfigError(f"--figures: {figs} exists and is not a directory")
     quiet = args.json or not sys.stderr.isatty()
     generate_report(out, figs, progress=None if quiet else (lambda m: print(f"report: {m} ...", file=sys.stderr)))
     print(str(out))

@@ -119,7 +119,7 @@ class MujocoEngine:
         if not (adr["wheel_left_pos"] == a_q + 1 and adr["wheel_right_vel"] == a_q + 2
                 and adr["wheel_left_vel"] == a_q + 3):
             raise RuntimeError("wmr.xml: the four encoder sensors must come first, in order")
-        sens = np.empty((n + 1, nsd))
+        sens = np.zeros((n + 1, nsd))
         volt = np.zeros((n + 1, 2))
         # encoder model, drawn before the run (no allocation in the loop)
         cpr = mj.get("encoder_counts_per_rev")
@@ -143,6 +143,7 @@ class MujocoEngine:
         completed, k_done, reason = True, n, ""
         t_prev = d.time
         k = -1
+        k_written = -1  # last row whose reading and voltage are both recorded
         t_wall = time.perf_counter()
         try:
             for k in range(n + 1):
@@ -153,7 +154,10 @@ class MujocoEngine:
                 row[:] = sd
                 qr, ql, wr, wl = row[a_q], row[a_q + 1], row[a_q + 2], row[a_q + 3]
                 if not (abs(wr) < _DIVERGED_RATE and abs(wl) < _DIVERGED_RATE):  # also catches NaN
-                    completed, k_done, reason = False, k - 1, "diverged"
+                    # keep the diverged reading as the last row (at tick 0 it is the only one)
+                    completed, k_done, reason = False, k, "diverged"
+                    if noisy:
+                        meas[k] = (qr, ql, wr, wl)
                     break
                 if noisy:
                     nq = noise_l[k]
@@ -165,6 +169,7 @@ class MujocoEngine:
                 vr, vl = voltage(k, float(qr), float(ql), float(wr), float(wl))
                 volt[k, 0] = vr
                 volt[k, 1] = vl
+                k_written = k
                 if k == n:
                     break
                 u[0] = vr
@@ -181,7 +186,7 @@ class MujocoEngine:
                     progress(k / n)
         except KeyboardInterrupt:
             completed, reason = False, "interrupted"
-            k_done = max(k - 1, 0)
+            k_done = max(k_written, 0)
         wall = time.perf_counter() - t_wall
         if progress is not None:
             progress(1.0)

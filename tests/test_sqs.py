@@ -140,3 +140,29 @@ def test_design_rejects_impossible_inputs():
         sqs_design(-np.eye(2), -np.eye(2), -np.eye(2), A)
     with pytest.raises(DesignError, match="gamma"):
         sqs_design(-np.eye(2), -np.eye(2), np.eye(2), A, gamma=-1.0)
+
+
+def test_linear_models_equal_finite_differences_of_the_nonlinear_plant(circle_scenario, ellipse_report):
+    """A_i, B_i (eq. 26) against central differences of q2'' = M_R^{-1} (V - C_R(q2')), and the
+    certificate recomputed on those independent matrices."""
+    from wmr_mj.reduced_model import ReducedModel
+
+    model = ReducedModel(circle_scenario.robot)
+    nom, d = ellipse_report.nominal, ellipse_report.design
+
+    def f(x, V):
+        return np.concatenate([x[2:], model.wheel_acceleration(x[2:], V)])
+
+    worst_cert = -np.inf
+    for i in range(0, len(nom), 25):
+        x0 = np.concatenate([[0.3, -0.2], nom.q2dot[i]])
+        V0 = model.inverse_dynamics(nom.q2dot[i], np.zeros(2))
+        eps = 1e-6
+        A = np.column_stack([(f(x0 + eps * e, V0) - f(x0 - eps * e, V0)) / (2 * eps) for e in np.eye(4)])
+        B = np.column_stack([(f(x0, V0 + eps * e) - f(x0, V0 - eps * e)) / (2 * eps) for e in np.eye(2)])
+        assert np.max(np.abs(A - nom.A[i])) < 1e-6 * max(1.0, np.max(np.abs(A)))
+        assert np.max(np.abs(B - nom.B[i])) < 1e-6 * np.max(np.abs(B))
+        Acl = A - B @ d.K
+        worst_cert = max(worst_cert, np.max(np.linalg.eigvalsh(d.W @ Acl.T + Acl @ d.W)))
+    assert worst_cert < 0
+    assert worst_cert <= ellipse_report.certificate.max_eig + 1e-6

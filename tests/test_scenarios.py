@@ -1,0 +1,34 @@
+"""Every scenario shipped in scenarios/ loads, designs a certified gain and runs on both engines."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wmr_mj.closed_loop import build_closed_loop
+from wmr_mj.engines import get_engine
+from wmr_mj.scenario import load_scenario, packaged_scenario
+
+SCENARIOS = sorted((Path(__file__).resolve().parents[1] / "scenarios").glob("*.toml"))
+
+
+def test_the_repository_and_the_package_ship_the_same_scenarios():
+    for p in SCENARIOS:
+        assert packaged_scenario(p.stem).read_text() == p.read_text()
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_scenario_designs_and_runs_on_both_engines(path):
+    sc = load_scenario(path).with_overrides(simulation={"duration_s": 2.0})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        setup = build_closed_loop(sc)
+    assert setup.report.certificate.certified
+    for engine in ("analytic", "mujoco"):
+        ts = get_engine(engine).run(setup)
+        assert ts.completed, engine
+        assert len(ts) == 4001
+        assert np.max(np.abs(ts.q2 - ts.q2_ref)) < 1e-2, engine

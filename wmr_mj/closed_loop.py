@@ -18,6 +18,7 @@ from controllers.certificate import Certificate
 from controllers.sqs import DesignError
 
 from .errors import ConfigError
+from .kinematics import wrap_angle
 from .linearization import NominalPoints, linearise
 from .params import RobotParams
 from .reduced_model import ReducedModel
@@ -195,7 +196,7 @@ def build_closed_loop(scenario: Scenario, emit_warnings: bool = True) -> ClosedL
     if sim.get("initial_heading") == "given":
         # the printed heading at t = 0 instead of the feasible one (same branch: they differ by < pi/2)
         given0 = float(np.asarray(reference.shape.given_heading(np.array([0.0])))[0])
-        pose0[2] = ticks.phi[0] + ((given0 - ticks.phi[0] + np.pi) % (2 * np.pi) - np.pi) + sim["initial_offset_phi_rad"]
+        pose0[2] = ticks.phi[0] + float(wrap_angle(given0 - ticks.phi[0])) + sim["initial_offset_phi_rad"]
     if emit_warnings:
         for m in msgs:
             warnings.warn(m, stacklevel=2)

@@ -14,6 +14,7 @@ import numpy as np
 
 from .closed_loop import ClosedLoopSetup
 from .engines.analytic import integrate_pose
+from .kinematics import wrap_angle
 from .metrics import run_metrics
 from .timeseries import TimeSeries
 
@@ -37,8 +38,7 @@ def physics_added(setup: ClosedLoopSetup, analytic: TimeSeries, mujoco: TimeSeri
         "final_dist_added_m": float(added[-1]),
         "max_odometry_drift_m": float(np.max(unseen)),
         "final_odometry_drift_m": float(unseen[-1]),
-        "final_odometry_heading_drift_rad": float(
-            (mujoco.pose[-1, 2] - odo[-1, 2] + np.pi) % (2 * np.pi) - np.pi),
+        "final_odometry_heading_drift_rad": float(wrap_angle(mujoco.pose[-1, 2] - odo[-1, 2])),
         "max_wheel_angle_error_rad": float(np.max(np.abs(mujoco.q2 - mujoco.q2_ref))),
     }
     for key in ("slip_long_right_mps", "slip_long_left_mps", "slip_lat_right_mps", "slip_lat_left_mps"):

@@ -10,7 +10,7 @@ import numpy as np
 
 from .params import RobotParams
 
-__all__ = ["S1", "pose_rate", "twist_from_wheel_rates", "wheel_rates_from_twist", "axle_from_com"]
+__all__ = ["S1", "pose_rate", "twist_from_wheel_rates", "wheel_rates_from_twist", "axle_from_com", "wrap_angle"]
 
 
 def S1(phi: float, p: RobotParams) -> np.ndarray:
@@ -46,6 +46,11 @@ def twist_from_wheel_rates(q2dot_r, q2dot_l, p: RobotParams):
 def wheel_rates_from_twist(v, omega, p: RobotParams):
     """Wheel rates ``(theta_r', theta_l')`` [rad/s] from ``v`` [m/s] and ``omega`` [rad/s]."""
     return (v + p.b_m * omega) / p.r_m, (v - p.b_m * omega) / p.r_m
+
+
+def wrap_angle(a):
+    """Angle(s) wrapped to [-pi, pi) [rad]."""
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
 def axle_from_com(x_c, y_c, phi, p: RobotParams):

@@ -9,7 +9,6 @@ the plant: the reduced model (eqs. 16, 19) against contact physics.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,6 +16,8 @@ import numpy as np
 from controllers import TrackingController
 
 from .closed_loop import ClosedLoopSetup
+from .kinematics import axle_from_com, wrap_angle
+from .params import RobotParams
 from .timeseries import TimeSeries
 
 __all__ = ["PROFILES", "profile_voltages", "open_loop_setup", "compare_series", "OpenLoopDiff", "run_open_loop"]
@@ -66,9 +67,10 @@ def open_loop_setup(setup: ClosedLoopSetup, profile: str, duration_s: float | No
                                initial_pose=pose0, initial_q2=np.zeros(2), initial_q2dot=q2dot0)
 
 
-def body_twist(ts: TimeSeries, d_m: float) -> tuple[np.ndarray, np.ndarray]:
+def body_twist(ts: TimeSeries, params: RobotParams) -> tuple[np.ndarray, np.ndarray]:
     """Forward speed of the axle midpoint [m/s] and yaw rate [rad/s] from the pose history."""
-    x, y, phi = ts.pose[:, 0] - d_m * np.cos(ts.pose[:, 2]), ts.pose[:, 1] - d_m * np.sin(ts.pose[:, 2]), ts.pose[:, 2]
+    phi = ts.pose[:, 2]
+    x, y = axle_from_com(ts.pose[:, 0], ts.pose[:, 1], phi, params)
     xd, yd, w = (np.gradient(a, ts.t) for a in (x, y, phi))
     return xd * np.cos(phi) + yd * np.sin(phi), w
 
@@ -111,15 +113,15 @@ class OpenLoopDiff:
         return d
 
 
-def compare_series(a: TimeSeries, m: TimeSeries, d_m: float) -> OpenLoopDiff:
+def compare_series(a: TimeSeries, m: TimeSeries, params: RobotParams) -> OpenLoopDiff:
     """Differences of ``m`` (MuJoCo) against ``a`` (analytic) on their common ticks."""
     n = min(len(a), len(m))
     a, m = (ts.truncated(n) if len(ts) > n else ts for ts in (a, m))
     dw = m.q2dot[:n] - a.q2dot[:n]
-    va, wa = body_twist(a, d_m)
-    vm, wm = body_twist(m, d_m)
+    va, wa = body_twist(a, params)
+    vm, wm = body_twist(m, params)
     dpos = np.hypot(m.pose[:n, 0] - a.pose[:n, 0], m.pose[:n, 1] - a.pose[:n, 1])
-    dphi = (m.pose[n - 1, 2] - a.pose[n - 1, 2] + math.pi) % (2 * math.pi) - math.pi
+    dphi = wrap_angle(m.pose[n - 1, 2] - a.pose[n - 1, 2])
     return OpenLoopDiff(
         wheel_rate_rms_diff=float(np.sqrt(np.mean(dw**2))), wheel_rate_max_diff=float(np.max(np.abs(dw))),
         wheel_rate_peak=float(np.max(np.abs(a.q2dot[:n]))), v_rms_diff=float(np.sqrt(np.mean((vm - va) ** 2))),
@@ -141,4 +143,4 @@ def run_open_loop(setup: ClosedLoopSetup, profile: str, duration_s: float | None
     a = analytic if analytic is not None else AnalyticEngine().run(ol)
     olm = ol if mujoco_setup is None else open_loop_setup(mujoco_setup, profile, duration_s)
     m = MujocoEngine().run(olm)
-    return compare_series(a, m, setup.params.d_m), a, m
+    return compare_series(a, m, setup.params), a, m

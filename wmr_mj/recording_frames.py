@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kinematics import axle_from_com
+from .kinematics import axle_from_com, wrap_angle
 from .params import RobotParams
 from .timeseries import TimeSeries
 
@@ -160,7 +160,7 @@ def sample(ts: TimeSeries, params: RobotParams, log_rate_hz: float) -> LogFrames
     return LogFrames(
         engine=ts.engine, index=idx, t=t, t_ns=np.round(t * 1e9).astype(np.int64), pose=pose,
         ref_pose=ref_pose, axle_xy=np.column_stack([ox, oy]), ex_m=ex, ey_m=ey, dist_m=np.hypot(ex, ey),
-        heading_error_rad=(pose[:, 2] - ref_pose[:, 2] + np.pi) % (2 * np.pi) - np.pi,
+        heading_error_rad=wrap_angle(pose[:, 2] - ref_pose[:, 2]),
         q2=np.asarray(ts.q2, float)[idx], q2_ref=np.asarray(ts.q2_ref, float)[idx],
         q2dot=np.asarray(ts.q2dot, float)[idx], q2dot_ref=np.asarray(ts.q2dot_ref, float)[idx],
         voltage=np.asarray(ts.voltage, float)[idx], voltage_ff=np.asarray(ts.voltage_ff, float)[idx],

@@ -32,6 +32,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .errors import ConfigError
+from .kinematics import wheel_rates_from_twist, wrap_angle
 from .params import RobotParams
 
 __all__ = [
@@ -272,10 +273,6 @@ class HeadingCheck:
     message: str
 
 
-def _wrap(a):
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
-
-
 class Reference:
     """A feasible reference built from a path of S and the robot geometry.
 
@@ -320,7 +317,7 @@ class Reference:
             else:
                 phid = (-vx * sn + vy * c) / d
             v = vx * c + vy * sn
-            return [phid, (v + params.b_m * phid) / params.r_m, (v - params.b_m * phid) / params.r_m]
+            return [phid, *wheel_rates_from_twist(v, phid, params)]
 
         if self._d_small:
             phi_start = psi0
@@ -364,8 +361,8 @@ class Reference:
             phidd = (-ax * s + ay * c - phid * v) / p.d_m
         vdot = ax * c + ay * s + p.d_m * phid * phid
         q2 = np.column_stack([z[1], z[2]])
-        q2dot = np.column_stack([(v + p.b_m * phid) / p.r_m, (v - p.b_m * phid) / p.r_m])
-        q2ddot = np.column_stack([(vdot + p.b_m * phidd) / p.r_m, (vdot - p.b_m * phidd) / p.r_m])
+        q2dot = np.column_stack(wheel_rates_from_twist(v, phid, p))
+        q2ddot = np.column_stack(wheel_rates_from_twist(vdot, phidd, p))  # linear: accelerations alike
         return ReferenceSamples(t=t, x=np.asarray(x, float) * np.ones_like(t), y=np.asarray(y, float) * np.ones_like(t),
                                 phi=phi, phidot=phid, v=v, q2=q2, q2dot=q2dot, q2ddot=q2ddot)
 
@@ -380,12 +377,12 @@ def check_given_heading(shape: PathShape, samples: ReferenceSamples, tol_rad: fl
     if given is None:
         return None
     given = np.asarray(given, float)
-    err = float(np.max(np.abs(_wrap(given - samples.phi))))
+    err = float(np.max(np.abs(wrap_angle(given - samples.phi))))
     unwrapped = np.unwrap(given, period=np.pi)
     # align the constant branch offset (a multiple of pi) at t = 0
     k = np.round((samples.phi[0] - unwrapped[0]) / np.pi)
     unwrapped = unwrapped + k * np.pi
-    err_pi = float(np.max(np.abs(_wrap(unwrapped - samples.phi))))
+    err_pi = float(np.max(np.abs(wrap_angle(unwrapped - samples.phi))))
     agrees, agrees_pi = err <= tol_rad, err_pi <= tol_rad
     if agrees:
         msg = f"given heading agrees with the path (max difference {err:.4f} rad, the offset d of S)"
@@ -394,7 +391,7 @@ def check_given_heading(shape: PathShape, samples: ReferenceSamples, tol_rad: fl
                f"(max difference {err:.3f} rad as printed, {err_pi:.4f} rad unwrapped); "
                f"using the feasible heading")
     else:
-        i = int(np.argmax(np.abs(_wrap(given - samples.phi))))
+        i = int(np.argmax(np.abs(wrap_angle(given - samples.phi))))
         turn_given = float(np.sign(given[-1] - given[0]))
         turn_path = float(np.sign(samples.phi[-1] - samples.phi[0]))
         sense = {1.0: "counterclockwise", -1.0: "clockwise", 0.0: "not"}

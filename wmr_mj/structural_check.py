@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .kinematics import twist_from_wheel_rates
 from .params import RobotParams
 from .reduced_model import ReducedModel
 
@@ -125,7 +126,7 @@ def structural_check(model, params: RobotParams, reduced: ReducedModel, n_states
         data.qvel[:] = G @ w
         mujoco.mj_forward(model, data)
         mujoco.mj_fullM(model, data, M)
-        v, om = 0.5 * params.r_m * (w[0] + w[1]), params.h * (w[0] - w[1])
+        v, om = twist_from_wheel_rates(w[0], w[1], params)
         Gdot_w = np.zeros(model.nv)
         Gdot_w[dof_root + 0] = -v * om * np.sin(phi)
         Gdot_w[dof_root + 1] = v * om * np.cos(phi)

@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .kinematics import wrap_angle
+
 __all__ = ["TimeSeries"]
 
 
@@ -64,7 +66,7 @@ class TimeSeries:
     @property
     def heading_error_rad(self) -> np.ndarray:
         """``phi - phi^ref`` wrapped to (-pi, pi] [rad]."""
-        return (self.pose[:, 2] - self.ref_pose[:, 2] + np.pi) % (2 * np.pi) - np.pi
+        return wrap_angle(self.pose[:, 2] - self.ref_pose[:, 2])
 
     def truncated(self, n: int) -> "TimeSeries":
         """The first ``n`` rows, marked incomplete."""

@@ -11,11 +11,11 @@ quadrature of the axle velocity ``v (cos phi, sin phi)`` over each control perio
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
 from ..closed_loop import ClosedLoopSetup
+from ..kinematics import axle_from_com, twist_from_wheel_rates
 from ..timeseries import TimeSeries
 from .base import Progress
 
@@ -29,15 +29,15 @@ def integrate_pose(setup: ClosedLoopSetup, q2: np.ndarray, q2dot: np.ndarray, ac
     """COM pose at the ticks from wheel angles/rates at the ticks and the wheel accelerations
     at the start and the end of each control period (shape (n-1, 2)) [rad/s^2]."""
     p = setup.params
-    h, r, d = p.h, p.r_m, p.d_m
+    d = p.d_m
     x0, y0, phi0 = setup.initial_pose
-    phi = phi0 + h * ((q2[:, 0] - q2[:, 1]) - (q2[0, 0] - q2[0, 1]))
-    v = 0.5 * r * (q2dot[:, 0] + q2dot[:, 1])
-    w = h * (q2dot[:, 0] - q2dot[:, 1])
+    # phi' = h (theta_r' - theta_l') integrates exactly
+    phi = phi0 + twist_from_wheel_rates(q2[:, 0] - q2[0, 0], q2[:, 1] - q2[0, 1], p)[1]
+    v, w = twist_from_wheel_rates(q2dot[:, 0], q2dot[:, 1], p)
     c, s = np.cos(phi), np.sin(phi)
     fx, fy = v * c, v * s
-    vdot_a = 0.5 * r * (acc_start[:, 0] + acc_start[:, 1])
-    vdot_b = 0.5 * r * (acc_end[:, 0] + acc_end[:, 1])
+    vdot_a = twist_from_wheel_rates(acc_start[:, 0], acc_start[:, 1], p)[0]
+    vdot_b = twist_from_wheel_rates(acc_end[:, 0], acc_end[:, 1], p)[0]
     dfx_a = vdot_a * c[:-1] - v[:-1] * w[:-1] * s[:-1]
     dfy_a = vdot_a * s[:-1] + v[:-1] * w[:-1] * c[:-1]
     dfx_b = vdot_b * c[1:] - v[1:] * w[1:] * s[1:]
@@ -45,8 +45,9 @@ def integrate_pose(setup: ClosedLoopSetup, q2: np.ndarray, q2dot: np.ndarray, ac
     dt = np.diff(setup.ticks.t[: len(q2)])
     ix = 0.5 * dt * (fx[:-1] + fx[1:]) + dt**2 / 12.0 * (dfx_a - dfx_b)
     iy = 0.5 * dt * (fy[:-1] + fy[1:]) + dt**2 / 12.0 * (dfy_a - dfy_b)
-    xa = (x0 - d * math.cos(phi0)) + np.concatenate([[0.0], np.cumsum(ix)])
-    ya = (y0 - d * math.sin(phi0)) + np.concatenate([[0.0], np.cumsum(iy)])
+    xa0, ya0 = axle_from_com(x0, y0, phi0, p)
+    xa = xa0 + np.concatenate([[0.0], np.cumsum(ix)])
+    ya = ya0 + np.concatenate([[0.0], np.cumsum(iy)])
     return np.column_stack([xa + d * c, ya + d * s, phi])
 
 
@@ -105,8 +106,8 @@ class AnalyticEngine:
         rows = np.array(rec[: k_done + 1], dtype=float)
         q2, q2dot, volt = rows[:, 0:2], rows[:, 2:4], rows[:, 4:6]
         m = len(rows)
-        acc_start = model.wheel_acceleration(q2dot[:-1], volt[:-1])
-        acc_end = model.wheel_acceleration(q2dot[1:], volt[:-1])
+        acc_start = (volt[:-1] - model.C_R(q2dot[:-1])) @ Minv.T
+        acc_end = (volt[:-1] - model.C_R(q2dot[1:])) @ Minv.T
         pose = integrate_pose(setup, q2, q2dot, acc_start, acc_end)
         tk = setup.ticks
         ts = TimeSeries(

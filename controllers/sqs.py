@@ -165,9 +165,9 @@ def sqs_design(
     R = _require_square("R", R, m)
     E_list = [np.eye(m)] * len(A_list) if E_list is None else [np.asarray(E, float) for E in E_list]
     A11, A12 = A_list[0][:m, :m], A_list[0][:m, m:]
-    for A in A_list[1:]:
-        if not (np.allclose(A[:m, :m], A11) and np.allclose(A[:m, m:], A12)):
-            raise DesignError("A_list: A11 and A12 must be the same at every nominal point")
+    A_all = np.asarray(A_list)
+    if not (np.allclose(A_all[:, :m, :m], A11) and np.allclose(A_all[:, :m, m:], A12)):
+        raise DesignError("A_list: A11 and A12 must be the same at every nominal point")
     Af = A11 + A12 @ F
     eig_f = np.linalg.eigvals(Af)
     if np.max(eig_f.real) >= 0:

@@ -150,8 +150,6 @@ def design_json(scenario) -> dict:
 
 
 def cmd_design(args) -> int:
-    from .scenario import load_scenario
-
     sc = _load(args)
     js = design_json(sc)
     if args.json:
@@ -206,7 +204,6 @@ def _run_engines(setup, engines: list[str], progress_on: bool):
 
 def cmd_run(args) -> int:
     from .closed_loop import build_closed_loop
-    from .scenario import load_scenario
 
     sc = _load(args)
     if args.log_rate_hz is not None and not (np.isfinite(args.log_rate_hz) and 0 < args.log_rate_hz <= 1e5):
@@ -238,14 +235,10 @@ def cmd_run(args) -> int:
             xml_path = out_dir / f"{name}_model.xml"
             xml_path.write_text(ts.info["mjcf_xml"], encoding="utf-8")
             artifacts[f"{name}_model"] = str(xml_path)
-    try:
-        from .recording import write_run_recordings
-    except ImportError:
-        write_run_recordings = None
-    if write_run_recordings is not None:
-        artifacts.update(write_run_recordings(setup, {n: ts for n, (ts, _) in results.items()}, out_dir,
-                                              mcap=not args.no_mcap, rrd=not args.no_rrd,
-                                              log_rate_hz=args.log_rate_hz))
+    from .recording import write_run_recordings
+
+    artifacts.update(write_run_recordings(setup, {n: ts for n, (ts, _) in results.items()}, out_dir,
+                                          mcap=not args.no_mcap, rrd=not args.no_rrd, log_rate_hz=args.log_rate_hz))
     out = {"scenario": sc.name, "engine": args.engine, "metrics": record["metrics"], "artifacts": artifacts}
     if args.json:
         print(json.dumps(_jsonable(out), indent=2))
@@ -286,18 +279,14 @@ def _print_metrics_table(sc, results) -> None:
 
 # ------------------------------------------------------------------ other commands (their own modules)
 def cmd_compare(args) -> int:
-    try:
-        from .compare import cmd_compare as impl
-    except ImportError as e:
-        raise ConfigError(f"compare: not available in this version ({e})") from None
+    from .compare import cmd_compare as impl
+
     return impl(args)
 
 
 def cmd_inspect(args) -> int:
-    try:
-        from .inspect_mcap import cmd_inspect as impl
-    except ImportError as e:
-        raise ConfigError(f"inspect: not available in this version ({e})") from None
+    from .inspect_mcap import cmd_inspect as impl
+
     return impl(args)
 
 
@@ -308,10 +297,8 @@ def cmd_report(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    try:
-        from .bench import cmd_bench as impl
-    except ImportError as e:
-        raise ConfigError(f"bench: not available in this version ({e})") from None
+    from .bench import cmd_bench as impl
+
     return impl(args)
 
 

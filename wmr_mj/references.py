@@ -54,7 +54,6 @@ class PathShape:
     """A planar path of the COM S with analytic derivatives (vectorised over ``t`` [s])."""
 
     name = "path"
-    given_heading_kind: str | None = None
 
     def position(self, t):
         """``(x, y)`` [m]."""
@@ -72,10 +71,6 @@ class PathShape:
         """The heading printed by the paper for this path [rad], or ``None``."""
         return None
 
-    @property
-    def natural_period_s(self) -> float | None:
-        return None
-
 
 class _PeriodicPath(PathShape):
     """A path with a ``period_s`` field, traversed at ``W = 2 pi / T`` [rad/s]."""
@@ -85,10 +80,6 @@ class _PeriodicPath(PathShape):
     @property
     def _w(self) -> float:
         return 2.0 * math.pi / self.period_s
-
-    @property
-    def natural_period_s(self):
-        return self.period_s
 
 
 @dataclass(frozen=True)
@@ -298,9 +289,6 @@ class Reference:
         if speed0 <= 0:
             raise ConfigError("reference: the path must move at a non-zero speed")
         self._d_small = abs(d) < 1e-9
-        if self._d_small:
-            self._sol = None
-            self._phi0 = None
         psi0 = math.atan2(vy0, vx0)
         ax0, ay0 = (float(a) for a in shape.acceleration(-warmup_s))
         psidot0 = (vx0 * ay0 - vy0 * ax0) / speed0**2

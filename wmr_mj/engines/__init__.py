@@ -17,9 +17,7 @@ def get_engine(name: str) -> Engine:
 
         return AnalyticEngine()
     if name == "mujoco":
-        try:
-            from .mujoco_engine import MujocoEngine
-        except ImportError as e:  # the MuJoCo plant lands with its own issue
-            raise ConfigError(f"--engine: 'mujoco' is not available yet ({e}); allowed now: analytic") from None
+        from .mujoco_engine import MujocoEngine
+
         return MujocoEngine()
     raise ConfigError(f"--engine: {name!r} is not one of {', '.join(ENGINES)}")

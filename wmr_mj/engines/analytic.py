@@ -17,11 +17,10 @@ import numpy as np
 from ..closed_loop import ClosedLoopSetup
 from ..kinematics import axle_from_com, twist_from_wheel_rates
 from ..timeseries import TimeSeries
-from .base import Progress
+from .base import DIVERGED_RATE_RAD_S, Progress
 
 __all__ = ["AnalyticEngine", "integrate_pose"]
 
-_DIVERGED_RATE = 1.0e4  # rad/s: a wheel this fast means the loop went unstable
 
 
 def integrate_pose(setup: ClosedLoopSetup, q2: np.ndarray, q2dot: np.ndarray, acc_start: np.ndarray,
@@ -71,10 +70,12 @@ class AnalyticEngine:
         rec = [None] * (n + 1)
         every = max(1, n // 100)
         completed, k_done, reason = True, n, ""
+        k_written = -1
         try:
             for k in range(n + 1):
                 vr, vl = ctrl.voltage(k, qr, ql, wr, wl)
                 rec[k] = (qr, ql, wr, wl, vr, vl)
+                k_written = k
                 if k == n:
                     break
                 for _ in range(nsub):
@@ -93,14 +94,14 @@ class AnalyticEngine:
                     ql += h6 * (wl + 2.0 * bl + 2.0 * cl_ + dl)
                     wr += h6 * (a1r + 2.0 * a2r + 2.0 * a3r + a4r)
                     wl += h6 * (a1l + 2.0 * a2l + 2.0 * a3l + a4l)
-                if not (abs(wr) < _DIVERGED_RATE and abs(wl) < _DIVERGED_RATE):
+                if not (abs(wr) < DIVERGED_RATE_RAD_S and abs(wl) < DIVERGED_RATE_RAD_S):
                     completed, k_done, reason = False, k, "diverged"
                     break
                 if progress is not None and k % every == 0:
                     progress(k / n)
         except KeyboardInterrupt:
             completed, reason = False, "interrupted"
-            k_done = next((i for i in range(n + 1) if rec[i] is None), n + 1) - 1
+            k_done = max(k_written, 0)
         if progress is not None:
             progress(1.0)
         rows = np.array(rec[: k_done + 1], dtype=float)

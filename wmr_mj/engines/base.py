@@ -7,7 +7,10 @@ from typing import Callable, Protocol
 from ..closed_loop import ClosedLoopSetup
 from ..timeseries import TimeSeries
 
-__all__ = ["Engine", "Progress"]
+__all__ = ["Engine", "Progress", "DIVERGED_RATE_RAD_S"]
+
+#: A wheel faster than this [rad/s] means the closed loop went unstable; the run stops there.
+DIVERGED_RATE_RAD_S = 1.0e4
 
 #: Called now and then with the fraction of the run done (0..1).
 Progress = Callable[[float], None]

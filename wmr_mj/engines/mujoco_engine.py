@@ -26,11 +26,10 @@ import numpy as np
 
 from ..closed_loop import ClosedLoopSetup
 from ..timeseries import TimeSeries
-from .base import Progress
+from .base import DIVERGED_RATE_RAD_S, Progress
 
 __all__ = ["MujocoEngine", "Plant", "make_plant"]
 
-_DIVERGED_RATE = 1.0e4  # rad/s, as the analytic engine
 
 
 class Plant:
@@ -153,7 +152,7 @@ class MujocoEngine:
                 row = sens[k]
                 row[:] = sd
                 qr, ql, wr, wl = row[a_q], row[a_q + 1], row[a_q + 2], row[a_q + 3]
-                if not (abs(wr) < _DIVERGED_RATE and abs(wl) < _DIVERGED_RATE):  # also catches NaN
+                if not (abs(wr) < DIVERGED_RATE_RAD_S and abs(wl) < DIVERGED_RATE_RAD_S):  # also catches NaN
                     # keep the diverged reading as the last row (at tick 0 it is the only one)
                     completed, k_done, reason = False, k, "diverged"
                     if noisy:

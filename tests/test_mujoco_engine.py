@@ -168,3 +168,23 @@ def test_run_saves_the_compiled_model_beside_its_outputs(tmp_path, capsys, circl
     m = mujoco.MjModel.from_xml_path(str(out / "mujoco_model.xml"))
     assert m.nu == 2 and m.npair == 2
     assert js["metrics"]["completed"] and js["metrics"]["max_dist_m"] < 1e-3
+
+
+def test_reused_plant_gives_the_same_run(circle_scenario):
+    """plant_for builds a plant once per robot and settings; a second run on it is bit-identical."""
+    import warnings
+
+    from wmr_mj.closed_loop import build_closed_loop
+    from wmr_mj.engines.mujoco_engine import MujocoEngine, make_plant, plant_for
+
+    sc = circle_scenario.with_overrides(simulation={"duration_s": 1.0})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        setup = build_closed_loop(sc)
+    assert plant_for(sc) is plant_for(sc)
+    assert plant_for(sc.with_overrides(mujoco={"impratio": 5.0})) is not plant_for(sc)
+    a = MujocoEngine().run(setup)
+    b = MujocoEngine().run(setup)
+    fresh = MujocoEngine(make_plant(sc)).run(setup)
+    assert np.array_equal(a.pose, b.pose) and np.array_equal(a.q2dot, b.q2dot)
+    assert np.array_equal(a.pose, fresh.pose)

@@ -19,8 +19,11 @@ that ran are returned with ``completed=False`` and ``info["stop_reason"]``.
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
 import time
+from collections import OrderedDict
 
 import numpy as np
 
@@ -28,7 +31,7 @@ from ..closed_loop import ClosedLoopSetup
 from ..timeseries import TimeSeries
 from .base import DIVERGED_RATE_RAD_S, Progress
 
-__all__ = ["MujocoEngine", "Plant", "make_plant"]
+__all__ = ["MujocoEngine", "Plant", "make_plant", "plant_for"]
 
 
 
@@ -90,6 +93,33 @@ def make_plant(scenario) -> Plant:
     return Plant(spec, model, st, rolling)
 
 
+#: Plants already built, by what they are built from (see :func:`plant_for`); most recent last.
+_PLANTS: "OrderedDict[str, Plant]" = OrderedDict()
+_PLANTS_MAX = 8
+
+
+def _plant_key(scenario) -> str:
+    """Everything :func:`make_plant` reads from a scenario, as canonical text."""
+    return json.dumps({"robot": dataclasses.asdict(scenario.robot), "mujoco": scenario.mujoco,
+                       "dt": scenario.simulation["physics_timestep_s"],
+                       "supply": scenario.controller.get("supply_voltage_v")}, sort_keys=True, default=str)
+
+
+def plant_for(scenario) -> Plant:
+    """The plant of ``scenario``, built once and reused by later runs of the same robot and settings.
+
+    Reuse is exact: every run starts with :func:`~wmr_mj.mujoco_model.place_robot`, which resets the data.
+    """
+    key = _plant_key(scenario)
+    plant = _PLANTS.pop(key, None)
+    if plant is None:
+        plant = make_plant(scenario)
+    _PLANTS[key] = plant
+    while len(_PLANTS) > _PLANTS_MAX:
+        _PLANTS.popitem(last=False)
+    return plant
+
+
 class MujocoEngine:
     """Closed loop on MuJoCo contact physics; see the module docstring."""
 
@@ -103,7 +133,7 @@ class MujocoEngine:
 
         from ..mujoco_model import place_robot, yaw_from_quat
 
-        plant = self._plant if self._plant is not None else make_plant(setup.scenario)
+        plant = self._plant if self._plant is not None else plant_for(setup.scenario)
         m, d = plant.model, plant.data
         place_robot(m, d, setup.params, setup.initial_pose, setup.initial_q2, setup.initial_q2dot, plant.settled)
         mj = setup.scenario.mujoco

@@ -11,8 +11,6 @@ The reference is given sampled at the control ticks, so the law does no interpol
 
 from __future__ import annotations
 
-from typing import Sequence
-
 import numpy as np
 
 __all__ = ["TrackingController", "linearised_feedforward"]

@@ -47,7 +47,7 @@ def test_integration_matches_high_accuracy_ode(circle_setup, circle_run):
     setup = circle_setup
     model = setup.model
     n = 4000  # 2 s
-    V, t = circle_run.voltage, circle_run.t
+    V = circle_run.voltage
     Tc = setup.control_period_s
 
     def rhs(tt, z):

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import scipy.linalg as sla
 
-from controllers import certify, sqs_design
+from controllers import sqs_design
 from controllers.sqs import DesignError
 from wmr_mj.closed_loop import design_for
 

@@ -8,15 +8,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
 from .errors import ConfigError
+from .output import ProgressBar, jsonable, prepare_out_dir, progress_enabled, write_json_atomic
 
 __all__ = ["main"]
 
@@ -31,77 +30,16 @@ class _Parser(argparse.ArgumentParser):
 
 
 # ------------------------------------------------------------------ helpers
-def _jsonable(x):
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, (np.floating, np.integer)):
-        return x.item()
-    if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    return x
-
-
-def write_json_atomic(path: Path, obj) -> None:
-    """Write JSON to ``path`` through a temporary file and a rename (never half-written)."""
-    tmp = path.with_name(f".{path.name}.partial")
-    tmp.write_text(json.dumps(_jsonable(obj), indent=2) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
-
-
-class ProgressBar:
-    """A one-line progress bar on stderr; silent when ``enabled`` is false."""
-
-    def __init__(self, label: str, enabled: bool):
-        self.label, self.enabled, self._last = label, enabled, -1
-
-    def __call__(self, frac: float) -> None:
-        if not self.enabled:
-            return
-        pct = int(frac * 100)
-        if pct == self._last:
-            return
-        self._last = pct
-        n = pct // 4
-        sys.stderr.write(f"\r{self.label} [{'#' * n}{'.' * (25 - n)}] {pct:3d}%")
-        if pct >= 100:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-
-def _progress_enabled(args) -> bool:
-    return (not getattr(args, "json", False)) and sys.stderr.isatty()
-
-
 def _fmt_matrix(M, width=11, prec=4) -> list[str]:
     M = np.atleast_2d(np.asarray(M, float))
     return ["[" + " ".join(f"{v:{width}.{prec}f}" for v in row) + " ]" for row in M]
 
 
-def _prepare_out_dir(out: str | None, scenario_name: str, engine: str, force: bool) -> Path:
-    if out is None:
-        stamp = time.strftime("%Y%m%d-%H%M%S")
-        d = Path("runs") / f"{scenario_name}-{engine}-{stamp}"
-    else:
-        d = Path(out)
-    if d.exists() and not d.is_dir():
-        raise ConfigError(f"--out: {d} exists and is not a directory")
-    if d.exists() and any(d.iterdir()) and not force:
-        raise ConfigError(f"--out: {d} already holds files; pass --force to overwrite them")
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise ConfigError(f"--out: cannot create {d}: {e.strerror or e}") from None
-    return d
-
-
 def _load(args):
     """The scenario named on the command line with its ``--set`` overrides applied."""
-    from .overrides import apply_overrides
-    from .scenario import load_scenario
+    from .overrides import scenario_from_args
 
-    return apply_overrides(load_scenario(args.scenario), getattr(args, "set", None))
+    return scenario_from_args(args)
 
 
 def _add_set(p) -> None:
@@ -146,7 +84,7 @@ def design_json(scenario) -> dict:
         paper["Q0_reproducing_W"] = rep.Q0_reproducing_paper_W
         paper["gamma_i_range_by_model"] = {k: list(v) for k, v in rep.paper_gamma_i_by_model.items()}
     out["paper"] = paper
-    return _jsonable(out)
+    return jsonable(out)
 
 
 def cmd_design(args) -> int:
@@ -213,14 +151,14 @@ def cmd_run(args) -> int:
         from .engines import get_engine
 
         get_engine("mujoco")  # fail early, before any output, if MuJoCo is not available
-    out_dir = _prepare_out_dir(args.out, sc.name, args.engine, args.force)
+    out_dir = prepare_out_dir(args.out, sc.name, args.engine, args.force)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         setup = build_closed_loop(sc, emit_warnings=False)
     if not args.json:
         for w in setup.warnings:
             print(f"warning: {w}", file=sys.stderr)
-    results, interrupted = _run_engines(setup, engines, _progress_enabled(args))
+    results, interrupted = _run_engines(setup, engines, progress_enabled(args))
     artifacts = {}
     metrics_path = out_dir / "metrics.json"
     metrics_obj = {name: m for name, (_, m) in results.items()}
@@ -241,7 +179,7 @@ def cmd_run(args) -> int:
                                           mcap=not args.no_mcap, rrd=not args.no_rrd, log_rate_hz=args.log_rate_hz))
     out = {"scenario": sc.name, "engine": args.engine, "metrics": record["metrics"], "artifacts": artifacts}
     if args.json:
-        print(json.dumps(_jsonable(out), indent=2))
+        print(json.dumps(jsonable(out), indent=2))
     else:
         _print_metrics_table(sc, results)
         for k, v in artifacts.items():

@@ -18,8 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .closed_loop import ClosedLoopSetup, build_closed_loop
-from .errors import ConfigError
-from .scenario import Scenario, load_scenario
+from .scenario import Scenario
 
 __all__ = ["cmd_compare", "structural_section", "open_loop_section", "contact_sweep", "SWEEP", "compare_all"]
 
@@ -176,23 +175,14 @@ def write_figures(result: dict, out_dir: Path) -> list[str]:
     return paths
 
 
-def _jsonable(x):
-    from .cli import _jsonable as j
-
-    return j(x)
-
-
 def cmd_compare(args) -> int:
     """Entry point of ``wmr-mj compare`` (see :mod:`wmr_mj.cli`)."""
-    from .cli import _prepare_out_dir, write_json_atomic
+    from .output import ProgressBar, jsonable, prepare_out_dir, progress_enabled, write_json_atomic
+    from .overrides import scenario_from_args
 
-    from .cli import _load
-
-    sc = _load(args)
-    out_dir = _prepare_out_dir(args.out, sc.name, "compare", args.force) if args.out else None
-    from .cli import ProgressBar, _progress_enabled
-
-    bar = ProgressBar(f"compare {sc.name}", _progress_enabled(args))
+    sc = scenario_from_args(args)
+    out_dir = prepare_out_dir(args.out, sc.name, "compare", args.force) if args.out else None
+    bar = ProgressBar(f"compare {sc.name}", progress_enabled(args))
     res = compare_all(sc, sweep=getattr(args, "sweep", False), keep_series=out_dir is not None, progress=bar)
     artifacts = {}
     if out_dir is not None:
@@ -204,7 +194,7 @@ def cmd_compare(args) -> int:
             print("note: figures need matplotlib: pip install 'wmr-mj[plots]'", file=sys.stderr)
     res["artifacts"] = artifacts
     if args.json:
-        print(json.dumps(_jsonable(res), indent=2))
+        print(json.dumps(jsonable(res), indent=2))
         return 0
     s = res["structural"]
     print(f"{sc.name}: model vs physics")

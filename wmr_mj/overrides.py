@@ -12,9 +12,9 @@ import tomllib
 from typing import Iterable
 
 from .errors import ConfigError
-from .scenario import Scenario, _validate
+from .scenario import Scenario, _validate, load_scenario
 
-__all__ = ["parse_assignment", "apply_overrides"]
+__all__ = ["parse_assignment", "apply_overrides", "scenario_from_args"]
 
 
 def parse_assignment(text: str) -> tuple[list[str], object]:
@@ -51,3 +51,8 @@ def apply_overrides(scenario: Scenario, assignments: Iterable[str]) -> Scenario:
         parts, value = parse_assignment(a)
         _merge(raw, parts, value, a)
     return _validate(raw, scenario.path, scenario.text)
+
+
+def scenario_from_args(args) -> Scenario:
+    """The scenario of a command line: ``args.scenario`` (path, packaged name or ``None``) with ``args.set``."""
+    return apply_overrides(load_scenario(args.scenario), getattr(args, "set", None))

@@ -10,7 +10,6 @@ import argparse
 import json
 import sys
 import time
-import warnings
 
 import numpy as np
 
@@ -152,9 +151,7 @@ def cmd_run(args) -> int:
 
         get_engine("mujoco")  # fail early, before any output, if MuJoCo is not available
     out_dir = prepare_out_dir(args.out, sc.name, args.engine, args.force)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        setup = build_closed_loop(sc, emit_warnings=False)
+    setup = build_closed_loop(sc, emit_warnings=False)  # its warnings are printed below, as one line each
     if not args.json:
         for w in setup.warnings:
             print(f"warning: {w}", file=sys.stderr)

@@ -124,13 +124,13 @@ class ClosedLoopSetup:
     Attributes
     ----------
     scenario : Scenario
-    params : RobotParams
     model : ReducedModel
         The model variant the controller (feedforward) and the analytic plant use.
     reference : Reference
     ticks : ReferenceSamples
         The reference at every control tick ``t_k = k T_c``, k = 0..n_ticks.
-    control_period_s, physics_timestep_s, duration_s : float
+    control_period_s : float
+        Zero-order-hold period [s] (the scenario's; ``ticks`` are its multiples).
     controller : TrackingController
     report : DesignReport
     initial_pose : (3,) COM pose at t = 0 ``(x_c, y_c, phi)`` [m, m, rad]
@@ -140,13 +140,10 @@ class ClosedLoopSetup:
     """
 
     scenario: Scenario
-    params: RobotParams
     model: ReducedModel
     reference: Reference
     ticks: ReferenceSamples
     control_period_s: float
-    physics_timestep_s: float
-    duration_s: float
     controller: TrackingController
     report: DesignReport
     initial_pose: np.ndarray
@@ -154,6 +151,21 @@ class ClosedLoopSetup:
     initial_q2dot: np.ndarray
     heading_check: HeadingCheck | None
     warnings: list = field(default_factory=list)
+
+    @property
+    def params(self) -> RobotParams:
+        """The robot's parameters (the scenario's)."""
+        return self.scenario.robot
+
+    @property
+    def physics_timestep_s(self) -> float:
+        """Physics (integration) step [s], from the scenario."""
+        return self.scenario.simulation["physics_timestep_s"]
+
+    @property
+    def duration_s(self) -> float:
+        """Simulated time of the run [s]: ``n_ticks`` control periods."""
+        return self.n_ticks * self.control_period_s
 
     @property
     def n_ticks(self) -> int:
@@ -200,7 +212,6 @@ def build_closed_loop(scenario: Scenario, emit_warnings: bool = True) -> ClosedL
     if emit_warnings:
         for m in msgs:
             warnings.warn(m, stacklevel=2)
-    return ClosedLoopSetup(scenario=scenario, params=scenario.robot, model=model, reference=reference, ticks=ticks,
-                           control_period_s=Tc, physics_timestep_s=sim["physics_timestep_s"], duration_s=n * Tc,
+    return ClosedLoopSetup(scenario=scenario, model=model, reference=reference, ticks=ticks, control_period_s=Tc,
                            controller=controller, report=report, initial_pose=pose0, initial_q2=ticks.q2[0].copy(),
                            initial_q2dot=ticks.q2dot[0].copy(), heading_check=hc, warnings=msgs)

@@ -12,7 +12,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import sys
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -41,9 +40,7 @@ SWEEP: dict[str, dict] = {
 
 
 def _quiet_setup(sc: Scenario) -> ClosedLoopSetup:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return build_closed_loop(sc, emit_warnings=False)
+    return build_closed_loop(sc, emit_warnings=False)
 
 
 def structural_section(sc: Scenario, n_states: int = 1000) -> dict:

@@ -63,7 +63,7 @@ def open_loop_setup(setup: ClosedLoopSetup, profile: str, duration_s: float | No
     on_ref = PROFILES[profile][1]
     pose0 = setup.initial_pose.copy() if on_ref else np.zeros(3)
     q2dot0 = setup.initial_q2dot.copy() if on_ref else np.zeros(2)
-    return dataclasses.replace(setup, ticks=ticks, controller=ctrl, duration_s=n * setup.control_period_s,
+    return dataclasses.replace(setup, ticks=ticks, controller=ctrl,
                                initial_pose=pose0, initial_q2=np.zeros(2), initial_q2dot=q2dot0)
 
 

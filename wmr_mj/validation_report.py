@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import datetime as _dt
 import sys
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -27,9 +26,7 @@ def _f(x, fmt=".3g"):
 
 
 def _quiet(sc):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return build_closed_loop(sc, emit_warnings=False)
+    return build_closed_loop(sc, emit_warnings=False)
 
 
 def generate_report(out_path: Path, figures_dir: Path | None = None, progress=None) -> str:

@@ -4,7 +4,8 @@ For each engine: build the closed loop of the scenario, run the engine (timed), 
 recordings at the logging rate (timed) into a temporary folder, side by side in the same process;
 the overhead is ``recording wall time / engine wall time``. Repeated ``--repeat`` times, the
 median is printed; ``both`` runs the two engines one after the other and records them into one
-file pair, as ``wmr-mj run --engine both`` does. The one-time import of the recording libraries
+file pair, as ``wmr-mj run --engine both`` does. The closed-loop setup (reference, design, feedforward) is timed too, and the overhead is also given
+against setup plus run, the work one ``wmr-mj run`` does besides importing. The one-time import of the recording libraries
 (rerun, foxglove, pyarrow), which a fresh
 ``wmr-mj run`` process also pays, is timed before everything else and printed apart, with the
 overhead it adds to one run.
@@ -25,7 +26,6 @@ import statistics
 import sys
 import tempfile
 import time
-import warnings
 from pathlib import Path
 
 
@@ -51,9 +51,12 @@ def main(argv=None) -> int:
     from wmr_mj.scenario import load_scenario
 
     sc = load_scenario(args.scenario)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
+    setups = []
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
         setup = build_closed_loop(sc, emit_warnings=False)
+        setups.append(time.perf_counter() - t0)
+    setup_s = statistics.median(setups)
     rate = resolve_log_rate(setup, args.log_rate_hz)
     results = {}
     for name in [e.strip() for e in args.engines.split(",") if e.strip()]:
@@ -80,6 +83,7 @@ def main(argv=None) -> int:
             "run_wall_s": run_s, "recording_wall_s": rec_s, "mcap_only_s": statistics.median(mcaps),
             "rrd_only_s": statistics.median(rrds), "overhead": rec_s / run_s,
             "overhead_with_imports": (rec_s + import_s) / run_s, "meets_25_percent": rec_s / run_s <= 0.25,
+            "setup_wall_s": setup_s, "overhead_vs_setup_and_run": rec_s / (setup_s + run_s),
         }
     out = {"scenario": sc.name, "repeat": args.repeat, "import_recording_libraries_s": import_s, "engines": results}
     if args.json:
@@ -88,11 +92,14 @@ def main(argv=None) -> int:
     print(f"{sc.name}: recording run.mcap + run.rrd at {rate:g} Hz, median of {args.repeat} "
           f"(one-time import of rerun, foxglove, pyarrow: {import_s:.3f} s)")
     print(f"{'engine':10s} {'sim [s]':>8s} {'run [s]':>9s} {'record [s]':>11s} {'mcap [s]':>9s} {'rrd [s]':>8s} "
-          f"{'overhead':>9s} {'+imports':>9s}  <= 25 %")
+          f"{'overhead':>9s} {'+imports':>9s}  <= 25 %  {'vs setup+run':>12s}")
     for name, r in results.items():
         print(f"{name:10s} {r['sim_time_s']:8.1f} {r['run_wall_s']:9.3f} {r['recording_wall_s']:11.3f} "
               f"{r['mcap_only_s']:9.3f} {r['rrd_only_s']:8.3f} {100 * r['overhead']:8.1f}% "
-              f"{100 * r['overhead_with_imports']:8.1f}%  {'yes' if r['meets_25_percent'] else 'NO'}")
+              f"{100 * r['overhead_with_imports']:8.1f}%  {'yes' if r['meets_25_percent'] else 'NO':7s} "
+              f"{100 * r['overhead_vs_setup_and_run']:11.1f}%")
+    print(f"setup (reference, design, feedforward; shared by the engines): {setup_s:.3f} s. 'overhead' is the "
+          f"recording time over the engine's run time; 'vs setup+run' over the whole work of one 'wmr-mj run'.")
     return 0
 
 

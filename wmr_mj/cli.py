@@ -1,4 +1,4 @@
-"""Command line: ``wmr-mj design | run | compare | inspect | bench``.
+"""Command line: ``wmr-mj design | run | compare | report | inspect | bench``.
 
 Bad input (unknown keys, wrong types, missing files, ...) prints one line
 ``wmr-mj: error: ...`` and exits with code 2, without a traceback.
@@ -238,7 +238,9 @@ def cmd_bench(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = _Parser(prog="wmr-mj", description=__doc__.splitlines()[0])
+    ap = _Parser(prog="wmr-mj", description="wmr-mj: a MuJoCo validation testbed for controllers of nonholonomic "
+                 "wheeled mobile robots (first subject: the SQS controller of the paper). Quick start: 'wmr-mj run' "
+                 "runs the paper's circle on the analytic engine.")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("design", help="SQS design, certificate, and the paper's values beside ours")

@@ -1,8 +1,10 @@
 """Kinematically feasible reference trajectories for the COM S (Section IV).
 
 A reference is a path of the point S, ``(x_c(t), y_c(t))`` [m], given analytically with
-its first two derivatives. Because S lies ``d`` ahead of the axle, the heading is not
-the path tangent: the lateral constraint of the axle (eq. 2, first row) gives
+its first two derivatives. The flat output of the differential drive is the axle midpoint
+O1 (its path fixes the heading, the twist and the wheel motions algebraically); S, ``d``
+ahead of it, is not flat for ``d != 0``: its heading is not the path tangent, and the lateral
+constraint of the axle (eq. 2, first row) gives
 
     d phi' = -x_c' sin(phi) + y_c' cos(phi)                                  (*)
 

@@ -62,8 +62,13 @@ def generate_report(out_path: Path, figures_dir: Path | None = None, progress=No
     from .engines.analytic import AnalyticEngine
     from .engines.mujoco_engine import MujocoEngine
 
-    given_start, supply48 = {}, {}
+    given_start, supply48, wheel_err = {}, {}, {}
     for n, sc in scen.items():
+        for ff in ("linearised", "inverse_dynamics"):
+            ts = AnalyticEngine().run(_quiet(sc.with_overrides(controller={"feedforward": ff})))
+            e = np.abs(ts.q2 - ts.q2_ref)
+            wheel_err[(n, ff)] = {"max_rad": float(e.max()), "final_rad": float(e[-1].max()),
+                                  "final_dist_m": float(ts.dist_m[-1]), "max_dist_m": float(ts.dist_m.max())}
         ts = AnalyticEngine().run(_quiet(sc.with_overrides(simulation={"initial_heading": "given"})))
         given_start[n] = run_metrics(ts, 0.0)
         s48 = _quiet(sc.with_overrides(controller={"supply_voltage_v": 48.0}))
@@ -197,8 +202,11 @@ def generate_report(out_path: Path, figures_dir: Path | None = None, progress=No
              f"{np.linalg.cond(scen['paper_circle'].paper['W']):.0f}) |")
     ca = results["paper_circle"]["closed_loop"]["analytic"]
     cm = results["paper_circle"]["closed_loop"]["mujoco"]
-    L.append(f"| Asymptotic tracking (eq. 30, eta -> 0) | holds on the model: final distance error "
-             f"{ca['final_dist_m']:.2e} m (circle); on MuJoCo the wheels track "
+    wl, wi = wheel_err[("paper_circle", "linearised")], wheel_err[("paper_circle", "inverse_dynamics")]
+    L.append(f"| Asymptotic tracking (eq. 30, eta -> 0) | on the model, with the linearised feedforward (eq. 28) the "
+             f"wheel errors settle at {wl['final_rad']:.1e} rad, not 0 (the feedforward counts the velocity products "
+             f"twice: a constant forcing, errata E7b); with the exact inverse-dynamics feedforward they are "
+             f"{wi['max_rad']:.1e} rad at most and the COM error {wi['max_dist_m']:.1e} m (circle). On MuJoCo the wheels track "
              f"(max wheel-angle error {results['paper_circle']['closed_loop']['physics_added']['max_wheel_angle_error_rad']:.2e} rad) "
              f"but the COM does not converge: final error {cm['final_dist_m']:.2e} m, odometry drift "
              f"{long_res['physics_added']['final_odometry_drift_m']:.2e} m after {LONG_RUN_S:.0f} s | sections 1 and 4 |")

@@ -284,6 +284,13 @@ def cmd_bench(args) -> int:
     return impl(args)
 
 
+def cmd_campaign(args) -> int:
+    """``sweep``, ``sweep-report`` and ``view`` (wmr_mj.campaign)."""
+    from wmr_mj.campaign.commands import run_command
+
+    return run_command(args)
+
+
 def cmd_schema(args) -> int:
     """Print the JSON Schema of scenario files, write it (``--out``) or check a copy (``--check``)."""
     from wmr_mj.scenario.schema import scenario_json_schema_text, schema_file_is_current, write_schema_file
@@ -371,9 +378,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", nargs="?", default=None)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench)
+    from wmr_mj.campaign.commands import add_parsers
     from wmr_mj.league.command import add_league_parser
 
     add_league_parser(sub, _add_set)
+    add_parsers(sub, cmd_campaign)
     return ap
 
 

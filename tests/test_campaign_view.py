@@ -147,3 +147,13 @@ def test_web_viewer_shows_the_campaign_in_headless_chromium(campaign_dir, tmp_pa
             server.shutdown()
         os.kill(view.pid, signal.SIGTERM)
         view.wait(timeout=30)
+    # stopping `wmr-mj view` stops the viewer binary too (`python -m rerun` runs it as a child): its port closes
+    deadline = time.time() + 15
+    while time.time() < deadline:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+        except OSError:
+            break
+        time.sleep(0.2)
+    else:
+        raise AssertionError(f"the Rerun web viewer still serves on port {port} after `wmr-mj view` stopped")

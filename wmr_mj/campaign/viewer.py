@@ -10,6 +10,7 @@ and serves until Ctrl-C. ``--json`` prints ``{"url", "rrd", "port", "grpc_port"}
 from __future__ import annotations
 
 import json
+import os
 import signal
 import socket
 import subprocess
@@ -59,7 +60,9 @@ def _port(name: str, v: int) -> int:
 def _serve(rrd: Path, port: int, grpc_port: int, as_json: bool) -> int:
     cmd = [sys.executable, "-m", "rerun", "--serve-web", "--web-viewer-port", str(port), "--port", str(grpc_port),
            "--bind", "127.0.0.1", str(rrd)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    # ``python -m rerun`` runs the viewer binary as its child: a session of its own, so that stopping
+    # the server stops the whole group (the binary too)
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
     deadline = time.time() + 60
     while True:
         if proc.poll() is not None:
@@ -71,7 +74,7 @@ def _serve(rrd: Path, port: int, grpc_port: int, as_json: bool) -> int:
                 break
         except OSError:
             if time.time() > deadline:
-                proc.terminate()
+                _stop(proc)
                 raise ConfigError("--web: the Rerun web viewer did not start within 60 s") from None
             time.sleep(0.2)
     url = web_url(port, grpc_port)
@@ -88,12 +91,21 @@ def _serve(rrd: Path, port: int, grpc_port: int, as_json: bool) -> int:
         return 0
     finally:
         signal.signal(signal.SIGTERM, prev)
-        if proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+        _stop(proc)
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    """Stop the server's process group (the ``python -m rerun`` wrapper and the viewer binary it started)."""
+    for sig, wait in ((signal.SIGTERM, 10), (signal.SIGKILL, 5)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue
 
 
 def cmd_view(args) -> int:

@@ -14,7 +14,6 @@ acceptable angle error ``e_q`` [rad], rate error ``e_w`` [rad/s] and voltage ``V
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 
 from .interface import Controller, ControllerContext, LinearLaw, Measurement
 from .sampled import sampled_spectral_radius
@@ -33,7 +32,9 @@ def bryson_weights(max_angle_error_rad: float, max_rate_error_rad_s: float, max_
 
 def lqr_gain(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
     """``(K, P)``: ``P`` solves ``A^T P + P A - P B R^{-1} B^T P + Q = 0`` and ``K = R^{-1} B^T P``."""
-    P = sla.solve_continuous_are(A, B, Q, R)
+    from scipy.linalg import solve_continuous_are  # here: importing controllers needs no scipy
+
+    P = solve_continuous_are(A, B, Q, R)
     return np.linalg.solve(R, B.T @ P), P
 
 

@@ -9,7 +9,6 @@ control period exactly when the spectral radius of ``Phi - Gamma K`` is below 1.
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import expm
 
 __all__ = ["zoh_discretise", "sampled_spectral_radius"]
 
@@ -20,6 +19,8 @@ def zoh_discretise(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, 
     n, m = B.shape
     Mx = np.zeros((n + m, n + m))
     Mx[:n, :n], Mx[:n, n:] = A, B
+    from scipy.linalg import expm  # here: importing controllers needs no scipy
+
     E = expm(Mx * T)
     return E[:n, :n], E[:n, n:]
 

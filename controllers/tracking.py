@@ -11,6 +11,8 @@ The reference is given sampled at the control ticks, so the law does no interpol
 
 from __future__ import annotations
 
+import struct
+
 import numpy as np
 
 __all__ = ["TrackingController", "linearised_feedforward"]
@@ -62,14 +64,27 @@ class TrackingController:
             raise ValueError(f"supply_voltage_v: must be a positive finite number or None, got {supply_voltage_v}")
         self.supply_voltage_v = supply_voltage_v
         self.n_ticks = n
-        # python floats and lists for the scalar hot path (no numpy dispatch per tick)
-        self._k = [float(x) for x in K.ravel()]
-        self._ref = np.hstack([self.q2_ref, self.q2dot_ref, self.v_ff]).tolist()
+        # The scalar hot path reads the tick's six numbers (q_r, q_l, w_r, w_l of the reference, V_ff r, l)
+        # with one struct.unpack_from from a flat buffer of doubles: 48 bytes a tick and no Python objects
+        # kept per tick (a list of six floats a tick is about 250 bytes), for about 0.1 us more per tick
+        # than unpacking a prepared list; the arithmetic is the law's own, so results keep every bit.
+        rows = np.ascontiguousarray(np.hstack([self.q2_ref, self.q2dot_ref, self.v_ff]), float)
+        self._ref = rows.tobytes()
+        self._row = struct.Struct("6d").unpack_from
+        self._k = tuple(float(x) for x in K.ravel())
         self._vmax = float(supply_voltage_v) if supply_voltage_v is not None else None
+
+    def __getstate__(self) -> dict:
+        # the bound unpacker cannot be pickled (campaigns ship controllers to Dask workers): rebuilt on load
+        return {k: v for k, v in self.__dict__.items() if k != "_row"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._row = struct.Struct("6d").unpack_from
 
     def voltage(self, k: int, q_r: float, q_l: float, w_r: float, w_l: float) -> tuple[float, float]:
         """Commanded voltages ``(V_r, V_l)`` [V] at tick ``k`` from measured angles and rates."""
-        qr_d, ql_d, wr_d, wl_d, ffr, ffl = self._ref[k]
+        qr_d, ql_d, wr_d, wl_d, ffr, ffl = self._row(self._ref, 48 * k)
         e0, e1, e2, e3 = qr_d - q_r, ql_d - q_l, wr_d - w_r, wl_d - w_l
         k00, k01, k02, k03, k10, k11, k12, k13 = self._k
         vr = ffr + k00 * e0 + k01 * e1 + k02 * e2 + k03 * e3

@@ -1,4 +1,4 @@
-"""Command line: ``wmr-mj design | run | compare | report | inspect | schema | bench``.
+"""Command line: ``wmr-mj design | run | compare | report | inspect | schema | bench | control-rate | contact-study``.
 
 A thin layer over the Python API (:mod:`wmr_mj.api`): argument parsing, printing and exit codes. Bad
 input (unknown keys, wrong types, missing files, ...) prints one line ``wmr-mj: error: ...`` and exits
@@ -183,7 +183,7 @@ def cmd_run(args) -> int:
             r, interrupted = e.run, True
         except ConfigError as e:
             raise e.relabelled(_CLI_KEYS[e.key]) if e.key in _CLI_KEYS else e
-    if r.out is not None and not interrupted:  # figures like the paper's beside the run's files (matplotlib)
+    if r.out is not None and not interrupted and not args.no_figures:  # figures like the paper's beside the run's files (matplotlib)
         from wmr_mj.recording.figures import run_figures
 
         figures, note = run_figures(dict(r.timeseries), Path(r.out), sc.name)
@@ -266,20 +266,8 @@ def cmd_compare(args) -> int:
     return impl(args)
 
 
-def cmd_report(args) -> int:
-    from wmr_mj.checks.validation_report import cmd_report as impl
-
-    return impl(args)
-
-
 def cmd_stress(args) -> int:
     from wmr_mj.checks.stress_report import cmd_stress as impl
-
-    return impl(args)
-
-
-def cmd_bench(args) -> int:
-    from wmr_mj.checks.bench import cmd_bench as impl
 
     return impl(args)
 
@@ -333,6 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--no-mcap", action="store_true", help="do not write DIR/run.mcap")
     p.add_argument("--no-rrd", action="store_true", help="do not write DIR/run.rrd")
+    p.add_argument("--no-figures", action="store_true", help="do not draw DIR/figures/*.png (matplotlib)")
     p.add_argument("--log-rate-hz", type=float, default=None, help="recording rate (default from the scenario, 100 Hz)")
     _add_set(p)
     p.set_defaults(func=cmd_run)
@@ -346,12 +335,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_set(p)
     p.set_defaults(func=cmd_compare)
 
+    from wmr_mj.checks import bench, contact_study, control_rate, validation_report  # light: their work is lazy
+
     p = sub.add_parser("report", help="generate docs/validation.md from fresh runs of the paper scenarios")
-    p.add_argument("--out", metavar="FILE", default="docs/validation.md")
-    p.add_argument("--figures", metavar="DIR", help="also write PNG figures here (needs matplotlib)")
-    p.add_argument("--force", action="store_true", help="overwrite an existing report")
-    p.add_argument("--json", action="store_true", help="no progress messages")
-    p.set_defaults(func=cmd_report)
+    validation_report.add_arguments(p)
+    p.set_defaults(func=validation_report.cmd_report)
 
     p = sub.add_parser("inspect", help="channels, metadata and recomputed metrics of a run.mcap; or compare two")
     p.add_argument("file", help="a .mcap file written by 'wmr-mj run'")
@@ -375,9 +363,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_stress)
 
     p = sub.add_parser("bench", help="closed-loop MuJoCo steps/s against bare mujoco.rollout stepping")
-    p.add_argument("scenario", nargs="?", default=None)
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(func=cmd_bench)
+    bench.add_arguments(p)
+    p.set_defaults(func=bench.cmd_bench)
+
+    p = sub.add_parser("control-rate", help="slowest stable control rate of a scenario's gains; regenerates "
+                       "docs/control-rate.md with --doc")
+    control_rate.add_arguments(p)
+    p.set_defaults(func=control_rate.cmd_control_rate)
+
+    p = sub.add_parser("contact-study", help="MuJoCo contact settings against rolling; regenerates the tables of "
+                       "mjcf/README.md with --doc")
+    contact_study.add_arguments(p)
+    p.set_defaults(func=contact_study.cmd_contact_study)
     from wmr_mj.campaign.commands import add_parsers
     from wmr_mj.league.command import add_league_parser
 

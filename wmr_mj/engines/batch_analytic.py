@@ -165,7 +165,8 @@ def run_batch(setups: list[ClosedLoopSetup], full: bool = False, path_points: in
     k00, k01, k02, k03, k10, k11, k12, k13 = (np.ascontiguousarray(Ks[:, i]) for i in range(8))
     vmax = np.array([np.inf if law.supply_voltage_v is None else float(law.supply_voltage_v) for law in laws])
     saturated = bool(np.isfinite(vmax).any())
-    ref = laws[0]._ref
+    law0 = laws[0]  # the tick's six reference numbers as Python floats, as the scalar law reads them
+    ref = np.hstack([law0.q2_ref, law0.q2dot_ref, law0.v_ff]).tolist()
     qr = np.full(S, float(s0.initial_q2[0])); ql = np.full(S, float(s0.initial_q2[1]))
     wr = np.full(S, float(s0.initial_q2dot[0])); wl = np.full(S, float(s0.initial_q2dot[1]))
     alive = np.ones(S, bool)

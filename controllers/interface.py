@@ -25,6 +25,7 @@ engine calls before every run.
 
 from __future__ import annotations
 
+import array
 from dataclasses import dataclass
 
 import numpy as np
@@ -255,7 +256,8 @@ class Controller:
             raise TypeError(f"unknown parameter(s): {', '.join(sorted(params))}")
         self.context = context
         self.measurement = Measurement()
-        self._t = context.t_s.tolist()
+        # the tick times as doubles (8 bytes a tick; a list of floats would hold 32), read as a float per tick
+        self._t = array.array("d", np.ascontiguousarray(context.t_s, float).tobytes())
 
     # ------------------------------------------------------------------ the interface
     def reset(self) -> None:

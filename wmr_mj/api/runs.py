@@ -193,6 +193,7 @@ def _log_rate(sc: Scenario, log_rate_hz: float | None, control_period_s: float) 
 
 def _run_engines(setup, engines: list[str], progress: bool) -> dict:
     from wmr_mj.engines import get_engine
+    from wmr_mj.engines.memory import release_freed_memory
     from wmr_mj.engines.metrics import run_metrics
     from wmr_mj.output import ProgressBar
 
@@ -203,6 +204,7 @@ def _run_engines(setup, engines: list[str], progress: bool) -> dict:
         t0 = time.perf_counter()
         ts = eng.run(setup, progress=bar if progress else None)
         results[name] = (ts, run_metrics(ts, time.perf_counter() - t0))
+        release_freed_memory()  # the engine's temporaries, before the next engine or the recordings
         if ts.info.get("stop_reason") == "interrupted":
             break
     return results

@@ -7,7 +7,7 @@ a recording at that rate holds, so a run and its recording compare column by col
 
 from __future__ import annotations
 
-from typing import Iterator, Mapping
+from typing import Callable, Iterator, Mapping
 
 import numpy as np
 
@@ -35,6 +35,31 @@ COLUMNS: dict[str, tuple[str, str]] = {
 }
 
 
+class _Columns(Mapping):
+    """Columns by name, in order; the derived ones (the errors of a run's series) are made when first read
+    and kept, so a run that nobody reads them of holds no copy of them (8 bytes a tick each)."""
+
+    def __init__(self, ready: dict[str, np.ndarray], lazy: dict[str, Callable[[], np.ndarray]], order: list[str]):
+        self._ready, self._lazy, self._order = ready, lazy, order
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self._ready[name]
+        except KeyError:
+            make = self._lazy.pop(name)  # KeyError for an unknown name
+        v = self._ready[name] = np.asarray(make(), float)
+        return v
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._ready or name in self._lazy
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._order)
+
+    def __len__(self) -> int:
+        return len(self._order)
+
+
 class Series:
     """Named columns of one engine's run: ``series["dist_m"]`` is a numpy array; all columns have one length.
 
@@ -56,10 +81,13 @@ class Series:
     """
 
     def __init__(self, engine: str, columns: Mapping[str, np.ndarray], completed: bool = True, stop_reason: str = ""):
-        cols = {k: np.asarray(v) for k, v in columns.items()}
-        lengths = {len(v) for v in cols.values()}
-        if len(lengths) > 1:
-            raise ValueError(f"columns: all must have one length, got {sorted(lengths)}")
+        if isinstance(columns, _Columns):  # made by from_timeseries: one length by construction
+            cols = columns
+        else:
+            cols = {k: np.asarray(v) for k, v in columns.items()}
+            lengths = {len(v) for v in cols.values()}
+            if len(lengths) > 1:
+                raise ValueError(f"columns: all must have one length, got {sorted(lengths)}")
         self._cols = cols
         self.engine = engine
         self.completed = bool(completed)
@@ -72,7 +100,7 @@ class Series:
         cols = {
             "t_s": ts.t, "x_m": ts.pose[:, 0], "y_m": ts.pose[:, 1], "phi_rad": ts.pose[:, 2],
             "x_ref_m": ts.ref_pose[:, 0], "y_ref_m": ts.ref_pose[:, 1], "phi_ref_rad": ts.ref_pose[:, 2],
-            "ex_m": ts.ex_m, "ey_m": ts.ey_m, "dist_m": ts.dist_m, "heading_error_rad": ts.heading_error_rad,
+            "ex_m": None, "ey_m": None, "dist_m": None, "heading_error_rad": None,  # made when first read
             "theta_r_rad": ts.q2[:, 0], "theta_l_rad": ts.q2[:, 1],
             "theta_r_ref_rad": ts.q2_ref[:, 0], "theta_l_ref_rad": ts.q2_ref[:, 1],
             "rate_r_rad_s": ts.q2dot[:, 0], "rate_l_rad_s": ts.q2dot[:, 1],
@@ -86,8 +114,10 @@ class Series:
             if (isinstance(v, np.ndarray) and v.ndim in (1, 2) and v.shape[0] == n
                     and np.issubdtype(v.dtype, np.number) and k not in cols):
                 cols[k] = v
-        cols = {k: np.asarray(v, float) for k, v in cols.items()}
-        return cls(ts.engine, cols, ts.completed, str(ts.info.get("stop_reason", "")))
+        lazy = {"ex_m": lambda: ts.ex_m, "ey_m": lambda: ts.ey_m, "dist_m": lambda: ts.dist_m,
+                "heading_error_rad": lambda: ts.heading_error_rad}
+        ready = {k: np.asarray(v, float) for k, v in cols.items() if k not in lazy}
+        return cls(ts.engine, _Columns(ready, lazy, list(cols)), ts.completed, str(ts.info.get("stop_reason", "")))
 
     def take(self, rows) -> "Series":
         """The series at the given row indices (or boolean mask)."""

@@ -181,7 +181,9 @@ class AnalyticEngine:
         if progress is not None:
             progress(1.0)
         flat = np.frombuffer(rec, dtype=float) if len(rec) else np.zeros(0)
-        rows = flat[: 6 * (len(flat) // 6)].reshape(-1, 6)[: k_done + 1].copy()
+        rows = flat[: 6 * (len(flat) // 6)].reshape(-1, 6)[: k_done + 1]
+        if len(rows) < len(flat) // 6:  # a stopped run: its rows only, not the buffer's (a full run's are a view)
+            rows = rows.copy()
         q2, q2dot, volt = rows[:, 0:2], rows[:, 2:4], rows[:, 4:6]
         m = len(rows)
         acc_start = (volt[:-1] - model.C_R(q2dot[:-1])) @ Minv.T
@@ -195,8 +197,8 @@ class AnalyticEngine:
         info["extras"] = run_extras(setup, law, q2, q2dot, volt)
         info.update(recorded_extras(info["extras"]))
         ts = TimeSeries(
-            engine=self.name, t=tk.t[:m].copy(), ref_pose=tk.pose[:m], pose=pose, q2_ref=tk.q2[:m], q2=q2,
-            q2dot_ref=tk.q2dot[:m], q2dot=q2dot, voltage=volt, voltage_ff=law.feedforward[:m].copy(),
+            engine=self.name, t=tk.t[:m], ref_pose=tk.pose[:m], pose=pose, q2_ref=tk.q2[:m], q2=q2,
+            q2dot_ref=tk.q2dot[:m], q2dot=q2dot, voltage=volt, voltage_ff=law.feedforward[:m],
             voltage_fb=law.feedback_of(q2, q2dot, volt), completed=completed, info=info,
         )
         return ts
@@ -225,6 +227,6 @@ class AnalyticEngine:
                                     current_state=current if setup.plant.electrical else None)
         info.update(recorded_extras(info["extras"]))
         return TimeSeries(
-            engine=self.name, t=tk.t[:m].copy(), ref_pose=tk.pose[:m], pose=pose, q2_ref=tk.q2[:m], q2=mq2,
-            q2dot_ref=tk.q2dot[:m], q2dot=mq2dot, voltage=volt, voltage_ff=law.feedforward[:m].copy(),
+            engine=self.name, t=tk.t[:m], ref_pose=tk.pose[:m], pose=pose, q2_ref=tk.q2[:m], q2=mq2,
+            q2dot_ref=tk.q2dot[:m], q2dot=mq2dot, voltage=volt, voltage_ff=law.feedforward[:m],
             voltage_fb=law.feedback_of(mq2, mq2dot, volt), completed=completed, info=info)

@@ -76,7 +76,7 @@ def build_context(scenario: Scenario, ticks: ReferenceSamples, model: ReducedMod
         control_period_s=float(scenario.simulation["control_period_s"]),
         supply_voltage_v=scenario.controller.get("supply_voltage_v"),
         t_s=np.ascontiguousarray(ticks.t, float), ref_pose=np.ascontiguousarray(ticks.pose, float),
-        ref_twist=np.column_stack([ticks.v, ticks.phidot]), ref_q2=ticks.q2, ref_q2dot=ticks.q2dot,
+        ref_twist=ticks.twist, ref_q2=ticks.q2, ref_q2dot=ticks.q2dot,
         ref_q2ddot=ticks.q2ddot, v_ff=v_ff, M_R=np.asarray(model.M_R, float), bias_poly=bias_polynomial(model),
         nominal_t_s=np.asarray(nom.t, float), A=nom.A, B=nom.B, N1=nom.N1, N0=nom.N0,
         wheel_radius_m=float(p.r_m), half_track_m=float(p.b_m), com_offset_m=float(p.d_m),

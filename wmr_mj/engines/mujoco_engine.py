@@ -210,8 +210,8 @@ class MujocoEngine:
         if reason:
             info["stop_reason"] = reason
         return TimeSeries(
-            engine=self.name, t=tk.t[:mrows].copy(), ref_pose=tk.pose[:mrows], pose=pose, q2_ref=tk.q2[:mrows], q2=q2,
-            q2dot_ref=tk.q2dot[:mrows], q2dot=q2dot, voltage=volt, voltage_ff=law.feedforward[:mrows].copy(),
+            engine=self.name, t=tk.t[:mrows], ref_pose=tk.pose[:mrows], pose=pose, q2_ref=tk.q2[:mrows], q2=q2,
+            q2dot_ref=tk.q2dot[:mrows], q2dot=q2dot, voltage=volt, voltage_ff=law.feedforward[:mrows],
             voltage_fb=law.feedback_of(q2, q2dot, volt), completed=completed, info=info)
 
 

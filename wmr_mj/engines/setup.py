@@ -18,6 +18,7 @@ from controllers import Controller, ControllerContext, TrackingController, linea
 
 from wmr_mj.design import DesignReport, build_reference, design_for
 from wmr_mj.engines.controller_factory import build_context, make_controller
+from wmr_mj.engines.memory import release_freed_memory
 from wmr_mj.model.kinematics import wrap_angle
 from wmr_mj.model.params import RobotParams
 from wmr_mj.model.plant_params import PlantParams
@@ -195,6 +196,7 @@ def build_closed_loop(scenario: Scenario, emit_warnings: bool = True, kind: str 
     if emit_warnings:
         for m in msgs:
             warnings.warn(m, stacklevel=2)
+    release_freed_memory()  # the sampling's and the design's temporaries (wmr_mj.engines.memory)
     return ClosedLoopSetup(scenario=scenario, model=model, reference=reference, ticks=ticks, control_period_s=Tc,
                            controller=controller, report=report, initial_pose=pose0, initial_q2=ticks.q2[0].copy(),
                            initial_q2dot=ticks.q2dot[0].copy(), heading_check=hc, warnings=msgs, context=context,

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -234,10 +235,20 @@ class ReferenceSamples:
     q2dot: np.ndarray
     q2ddot: np.ndarray
 
-    @property
+    @cached_property
     def pose(self) -> np.ndarray:
-        """``(n, 3)`` array of ``(x_c, y_c, phi)``."""
-        return np.column_stack([self.x, self.y, self.phi])
+        """``(n, 3)`` array of ``(x_c, y_c, phi)``, made once and read-only (the controller's context and every
+        engine's time series share it: 24 bytes a tick, once)."""
+        pose = np.column_stack([self.x, self.y, self.phi])
+        pose.setflags(write=False)
+        return pose
+
+    @cached_property
+    def twist(self) -> np.ndarray:
+        """``(n, 2)`` array of ``(v [m/s], phidot [rad/s])``, made once and read-only."""
+        twist = np.column_stack([self.v, self.phidot])
+        twist.setflags(write=False)
+        return twist
 
 
 @dataclass(frozen=True)
@@ -354,8 +365,18 @@ class Reference:
         q2 = np.column_stack([z[1], z[2]])
         q2dot = np.column_stack(wheel_rates_from_twist(v, phid, p))
         q2ddot = np.column_stack(wheel_rates_from_twist(vdot, phidd, p))  # linear: accelerations alike
-        return ReferenceSamples(t=t, x=np.asarray(x, float) * np.ones_like(t), y=np.asarray(y, float) * np.ones_like(t),
-                                phi=phi, phidot=phid, v=v, q2=q2, q2dot=q2dot, q2ddot=q2ddot)
+        # x, y, phi are the columns of one (n, 3) array, the samples' pose: no second copy of them, and the dense
+        # output's (3, n) block is not kept alive by phi
+        pose = np.empty((len(t), 3))
+        pose[:, 0], pose[:, 1], pose[:, 2] = x, y, phi
+        pose.setflags(write=False)
+        twist = np.empty((len(t), 2))
+        twist[:, 0], twist[:, 1] = v, phid
+        twist.setflags(write=False)
+        out = ReferenceSamples(t=t, x=pose[:, 0], y=pose[:, 1], phi=pose[:, 2], phidot=twist[:, 1], v=twist[:, 0],
+                               q2=q2, q2dot=q2dot, q2ddot=q2ddot)
+        out.__dict__["pose"], out.__dict__["twist"] = pose, twist  # the cached properties' values
+        return out
 
 
 def check_given_heading(shape: PathShape, samples: ReferenceSamples, tol_rad: float = 0.1) -> HeadingCheck | None:

@@ -60,7 +60,21 @@ def frame_prefix(engine: str, n_engines: int) -> str:
 def _text(a: np.ndarray) -> pa.Array:
     """Each number of ``a`` as text: integers as such, floats in their shortest round-trip form
     (Arrow's formatter, in C++: exact, and valid JSON for finite values, e.g. ``0``, ``1e-8``, ``4.25``)."""
-    return pc.cast(pa.array(np.ascontiguousarray(a)), pa.string())
+    a = np.ascontiguousarray(a)
+    if a.ndim == 1 and a.dtype.kind in "fiu":
+        # straight from the numbers' buffer: pa.array() (and pa.scalar()) first import pandas to ask whether
+        # their argument is one of its objects, about 40 MB of memory for the rest of the process
+        arr = pa.Array.from_buffers(pa.from_numpy_dtype(a.dtype), len(a), [None, pa.py_buffer(a)])
+    else:
+        arr = pa.array(a)
+    return pc.cast(arr, pa.string())
+
+
+def _literal(text: str) -> pa.StringScalar:
+    """``text`` as an Arrow string scalar, built from its bytes (no pandas import, see :func:`_text`)."""
+    b = text.encode("utf-8")
+    return pa.Array.from_buffers(pa.string(), 1, [None, pa.py_buffer(np.array([0, len(b)], np.int32)),
+                                                  pa.py_buffer(b)])[0]
 
 
 def fill(template: str, *columns: np.ndarray) -> list[bytes]:
@@ -72,10 +86,10 @@ def fill(template: str, *columns: np.ndarray) -> list[bytes]:
     parts = template.split("%s")
     if len(parts) != len(columns) + 1:
         raise ValueError(f"template has {len(parts) - 1} fields for {len(columns)} columns")
-    args: list = [parts[0]]
+    args: list = [_literal(parts[0])]
     for col, lit in zip(columns, parts[1:]):
-        args += [_text(col), lit]
-    return pc.binary_join_element_wise(*args, "").cast(pa.binary()).to_pylist()
+        args += [_text(col), _literal(lit)]
+    return pc.binary_join_element_wise(*args, _literal("")).cast(pa.binary()).to_pylist()
 
 
 _FIELD_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")

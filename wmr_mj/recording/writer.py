@@ -84,7 +84,10 @@ def write_run_recordings(setup: ClosedLoopSetup, series: dict[str, TimeSeries], 
     artifacts: dict[str, str] = {}
     if not plans or not (mcap or rrd):
         return artifacts
+    from wmr_mj.engines.memory import release_freed_memory
     from wmr_mj.plant.geometry import robot_geometry
+
+    release_freed_memory()  # what the run freed goes back before the writers' imports and buffers
     from wmr_mj.recording.terrain import terrain_drawing
 
     terrain = terrain_drawing(setup.scenario)  # rough ground and friction patches ([terrain]), or None

@@ -34,6 +34,18 @@ def linearised_feedforward(N2, N1, N0, q2, q2dot, q2ddot) -> np.ndarray:
             + np.einsum("nij,nj->ni", N0, q2))
 
 
+def _one_block(q2_ref: np.ndarray, q2dot_ref: np.ndarray, v_ff: np.ndarray) -> np.ndarray | None:
+    """The C-contiguous (n, 6) float array whose columns 0-1, 2-3, 4-5 the three (n, 2) arrays are, or None."""
+    base = q2_ref.base
+    if not (isinstance(base, np.ndarray) and base is q2dot_ref.base and base is v_ff.base and base.dtype == float
+            and base.ndim == 2 and base.shape == (len(q2_ref), 6) and base.flags.c_contiguous):
+        return None
+    p0 = base.__array_interface__["data"][0]
+    if [a.__array_interface__["data"][0] - p0 for a in (q2_ref, q2dot_ref, v_ff)] != [0, 16, 32]:
+        return None
+    return base if all(a.strides == (48, 8) for a in (q2_ref, q2dot_ref, v_ff)) else None
+
+
 class TrackingController:
     """Static-gain tracking controller with feedforward, evaluated at control tick ``k``.
 
@@ -54,9 +66,9 @@ class TrackingController:
         if K.shape != (2, 4) or not np.all(np.isfinite(K)):
             raise ValueError(f"K: must be a finite 2x4 matrix, got shape {K.shape}")
         self.K = K
-        self.q2_ref = np.ascontiguousarray(q2_ref, float)
-        self.q2dot_ref = np.ascontiguousarray(q2dot_ref, float)
-        self.v_ff = np.ascontiguousarray(v_ff, float)
+        self.q2_ref = np.asarray(q2_ref, float)  # as given (views stay views: see _one_block)
+        self.q2dot_ref = np.asarray(q2dot_ref, float)
+        self.v_ff = np.asarray(v_ff, float)
         n = len(self.q2_ref)
         if self.q2dot_ref.shape != (n, 2) or self.v_ff.shape != (n, 2):
             raise ValueError("q2_ref, q2dot_ref, v_ff: must all have shape (n, 2)")
@@ -68,18 +80,23 @@ class TrackingController:
         # with one struct.unpack_from from a flat buffer of doubles: 48 bytes a tick and no Python objects
         # kept per tick (a list of six floats a tick is about 250 bytes), for about 0.1 us more per tick
         # than unpacking a prepared list; the arithmetic is the law's own, so results keep every bit.
-        rows = np.ascontiguousarray(np.hstack([self.q2_ref, self.q2dot_ref, self.v_ff]), float)
-        self._ref = rows.tobytes()
+        # When the three arrays are the columns of one (n, 6) array (as the testbed's setup makes them),
+        # that array is the buffer: no copy of it.
+        block = _one_block(self.q2_ref, self.q2dot_ref, self.v_ff)
+        self._rows = block if block is not None else np.hstack([self.q2_ref, self.q2dot_ref, self.v_ff])
+        self._ref = memoryview(self._rows).cast("B")
         self._row = struct.Struct("6d").unpack_from
         self._k = tuple(float(x) for x in K.ravel())
         self._vmax = float(supply_voltage_v) if supply_voltage_v is not None else None
 
     def __getstate__(self) -> dict:
-        # the bound unpacker cannot be pickled (campaigns ship controllers to Dask workers): rebuilt on load
-        return {k: v for k, v in self.__dict__.items() if k != "_row"}
+        # the bound unpacker and the memoryview cannot be pickled (campaigns ship controllers to Dask
+        # workers): rebuilt on load
+        return {k: v for k, v in self.__dict__.items() if k not in ("_row", "_ref")}
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
+        self._ref = memoryview(self._rows).cast("B")
         self._row = struct.Struct("6d").unpack_from
 
     def voltage(self, k: int, q_r: float, q_l: float, w_r: float, w_l: float) -> tuple[float, float]:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import warnings
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -168,6 +169,17 @@ def feedforward_voltages(model: ReducedModel, kind: str, ticks: ReferenceSamples
     return model.inverse_dynamics(ticks.q2dot, ticks.q2ddot)
 
 
+def _in_one_block(ticks: ReferenceSamples, v_ff: np.ndarray) -> tuple[ReferenceSamples, np.ndarray]:
+    """The reference's wheel angles and rates and the feedforward as the columns of one (n, 6) array, the rows
+    the SQS law reads a tick at a time (:class:`controllers.TrackingController`): held once, not copied there."""
+    rows = np.empty((len(ticks.t), 6))
+    rows[:, 0:2], rows[:, 2:4], rows[:, 4:6] = ticks.q2, ticks.q2dot, v_ff
+    cached = {k: ticks.__dict__[k] for k in ("pose", "twist") if k in ticks.__dict__}
+    ticks = dataclasses.replace(ticks, q2=rows[:, 0:2], q2dot=rows[:, 2:4])
+    ticks.__dict__.update(cached)  # the cached pose and twist stay the ones made with the samples
+    return ticks, rows[:, 4:6]
+
+
 def build_closed_loop(scenario: Scenario, emit_warnings: bool = True, kind: str | None = None) -> ClosedLoopSetup:
     """Precompute the reference, the design and the controller of ``scenario`` (``kind``: another controller
     than ``[controller] kind``, e.g. for the league)."""
@@ -184,7 +196,7 @@ def build_closed_loop(scenario: Scenario, emit_warnings: bool = True, kind: str 
             msgs.append(f"reference: {hc.message}")
     report = design_for(scenario, reference)
     model = ReducedModel(scenario.robot, scenario.model_variant)
-    v_ff = feedforward_voltages(model, scenario.controller["feedforward"], ticks)
+    ticks, v_ff = _in_one_block(ticks, feedforward_voltages(model, scenario.controller["feedforward"], ticks))
     context = build_context(scenario, ticks, model, report, v_ff)
     kind = scenario.controller.get("kind", "sqs") if kind is None else kind
     controller = make_controller(scenario, context, kind)

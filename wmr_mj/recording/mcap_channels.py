@@ -57,6 +57,11 @@ def frame_prefix(engine: str, n_engines: int) -> str:
     return "" if n_engines == 1 else f"{engine}/"
 
 
+#: Arrow's memory pool for the text of the messages: the C library's allocator, whose freed blocks the run gives
+#: back (wmr_mj.engines.memory), rather than the default pool (mimalloc), which keeps about 5 MB more resident.
+_POOL = pa.system_memory_pool()
+
+
 def _text(a: np.ndarray) -> pa.Array:
     """Each number of ``a`` as text: integers as such, floats in their shortest round-trip form
     (Arrow's formatter, in C++: exact, and valid JSON for finite values, e.g. ``0``, ``1e-8``, ``4.25``)."""
@@ -67,7 +72,7 @@ def _text(a: np.ndarray) -> pa.Array:
         arr = pa.Array.from_buffers(pa.from_numpy_dtype(a.dtype), len(a), [None, pa.py_buffer(a)])
     else:
         arr = pa.array(a)
-    return pc.cast(arr, pa.string())
+    return pc.cast(arr, pa.string(), memory_pool=_POOL)
 
 
 def _literal(text: str) -> pa.StringScalar:
@@ -89,7 +94,8 @@ def fill(template: str, *columns: np.ndarray) -> list[bytes]:
     args: list = [_literal(parts[0])]
     for col, lit in zip(columns, parts[1:]):
         args += [_text(col), _literal(lit)]
-    return pc.binary_join_element_wise(*args, _literal("")).cast(pa.binary()).to_pylist()
+    return pc.binary_join_element_wise(*args, _literal(""), memory_pool=_POOL).cast(pa.binary(),
+                                                                                     memory_pool=_POOL).to_pylist()
 
 
 _FIELD_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")

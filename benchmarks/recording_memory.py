@@ -15,10 +15,16 @@ then resets the kernel's peak-RSS mark (``/proc/self/clear_refs``, Linux) and wr
 and the peak while they are written, "phase add" their difference, the recordings' own working memory
 (including the one-time import of rerun, foxglove and pyarrow).
 
+With ``--doc docs/recordings.md`` the table is written into that document's generated section
+``recording-memory`` (:mod:`wmr_mj.checks.docgen`); the measured numbers and the verdict on the
+400 MB target for 200 s at 1000 Hz (computed from them) depend on the machine and sit in an
+``<!-- unchecked -->`` block; the command, the runs and their logged rows are checked. ``--check``
+(with ``--doc``) measures and compares instead of writing (exit 1 on a difference).
+
 Usage::
 
     python benchmarks/recording_memory.py [SCENARIO] [--durations 50,200,1000] [--log-rate-hz 1000]
-                                          [--engine analytic] [--json]
+                                          [--engine analytic] [--json] [--doc docs/recordings.md [--check]]
 """
 
 from __future__ import annotations
@@ -85,6 +91,59 @@ def recording_phase(scenario: str | None, engine: str, duration_s: float, rate: 
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+#: Peak RSS the 200 s run at 1000 Hz must stay under (issue 8, deliverable 7) [MB].
+TARGET_MB = 400.0
+#: Name of the generated section in the document.
+SECTION = "recording-memory"
+
+
+def _machine() -> str:
+    import platform
+    from importlib.metadata import version
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            cpu = next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), cpu)
+    except OSError:
+        pass
+    vers = ", ".join(f"{p} {version(p)}" for p in ("numpy", "rerun-sdk", "foxglove-sdk", "pyarrow", "mujoco"))
+    return f"{cpu} ({os.cpu_count()} cores), Python {platform.python_version()}, {vers}"
+
+
+def doc_section(rows: list[dict], command: str, load: tuple[float, float]) -> str:
+    """The body of the ``recording-memory`` section: the runs (checked), the measured table and the verdict on
+    the target, computed from the numbers (unchecked: they depend on the machine)."""
+    L = [f"Measured by `{command}` (the packaged paper circle on the {rows[0]['engine']} engine at 2 kHz control, "
+         f"logged at {rows[0]['log_rate_hz']:g} Hz; each run a fresh `wmr-mj run` process, its peak RSS from the "
+         f"kernel, `ru_maxrss`; MB = 2^20 bytes). Runs: "
+         + ", ".join(f"{r['duration_s']:g} s ({r['logged_rows']} logged rows)" for r in rows) + ".", "",
+         "<!-- unchecked -->",
+         f"On {_machine()}; {time.strftime('%Y-%m-%d')}, 1-minute load average {load[0]:.1f} at the start and "
+         f"{load[1]:.1f} at the end.", "",
+         "| run | peak RSS | no recordings | recordings add | RSS when the recordings start | recording phase adds "
+         "| `run.mcap` | `run.rrd` |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        L.append(f"| {r['duration_s']:g} s | {r['peak_rss_mb']:.0f} | {r['peak_rss_without_recordings_mb']:.0f} | "
+                 f"{r['recordings_add_mb']:.0f} | {r['rss_before_recordings_mb']:.0f} | "
+                 f"{r['recording_phase_adds_mb']:.0f} | {r['mcap_mb']:.0f} MB | {r['rrd_mb']:.0f} MB |")
+    L.append("")
+    at200 = [r for r in rows if r["duration_s"] == 200.0 and r["log_rate_hz"] == 1000.0]
+    if at200:
+        p = at200[0]["peak_rss_mb"]
+        L.append(f"The 200 s run at 1000 Hz peaks at {p:.0f} MB: {'under' if p < TARGET_MB else 'over'} the "
+                 f"{TARGET_MB:.0f} MB target.")
+    if len(rows) >= 2:
+        a, b = rows[0], rows[-1]
+        ticks = (b["duration_s"] - a["duration_s"]) * 2000.0
+        growth = b["peak_rss_mb"] - a["peak_rss_mb"]
+        L.append(f"From {a['duration_s']:g} s to {b['duration_s']:g} s the peak grows by {growth:.0f} MB, "
+                 f"{growth * 2**20 / ticks:.0f} bytes a control tick (the run's own time series and reference; "
+                 f"the recordings' part stays flat).")
+    L.append("<!-- end unchecked -->")
+    return "\n".join(L) + "\n"
+
+
 def main(argv=None) -> int:
     if argv is None and len(sys.argv) > 1 and sys.argv[1] == "--child":
         _child(sys.argv[2] or None, sys.argv[3], float(sys.argv[4]), float(sys.argv[5]))
@@ -95,7 +154,12 @@ def main(argv=None) -> int:
     ap.add_argument("--log-rate-hz", type=float, default=1000.0)
     ap.add_argument("--engine", default="analytic", choices=["analytic", "mujoco", "both"])
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--doc", metavar="FILE", help=f"write the table into this document's generated section {SECTION}")
+    ap.add_argument("--check", action="store_true", help="with --doc: compare with the document instead of writing")
     args = ap.parse_args(argv)
+    if args.check and not args.doc:
+        ap.error("--check needs --doc")
+    load0 = os.getloadavg()[0]
 
     rows = []
     with tempfile.TemporaryDirectory() as d:
@@ -107,12 +171,14 @@ def main(argv=None) -> int:
             with_rec, wall_rec, _ = peak_rss(base + ["--out", str(tmp / f"rec{i}")], tmp)
             without, wall_no, _ = peak_rss(base + ["--out", str(tmp / f"norec{i}"), "--no-mcap", "--no-rrd"], tmp)
             sizes = {p.name: p.stat().st_size for p in (tmp / f"rec{i}").iterdir() if p.suffix in (".mcap", ".rrd")}
+            logged = _logged_rows(tmp / f"rec{i}" / "run.mcap")
             phase = recording_phase(args.scenario, args.engine, dur, args.log_rate_hz, tmp)
             rows.append({"duration_s": dur, "log_rate_hz": args.log_rate_hz, "engine": args.engine,
                          "peak_rss_mb": with_rec, "peak_rss_without_recordings_mb": without,
                          "recordings_add_mb": with_rec - without, "wall_s": wall_rec,
                          "wall_without_recordings_s": wall_no,
                          "mcap_mb": sizes.get("run.mcap", 0) / 1e6, "rrd_mb": sizes.get("run.rrd", 0) / 1e6,
+                         "logged_rows": logged,
                          "rss_before_recordings_mb": phase["before_mb"], "peak_while_recording_mb": phase["peak_mb"],
                          "recording_phase_adds_mb": phase["peak_mb"] - phase["before_mb"]})
             if not args.json:
@@ -128,6 +194,29 @@ def main(argv=None) -> int:
                       f"{r['recording_phase_adds_mb']:9.1f}", flush=True)
     if args.json:
         print(json.dumps({"runs": rows}, indent=2))
+    if args.doc:
+        sys.path.insert(0, str(REPO))
+        from wmr_mj.checks.docgen import EXIT_CHECK_FAILED, update_sections
+
+        shown = ["python", "benchmarks/recording_memory.py"] + [a for a in (argv if argv is not None else sys.argv[1:])
+                                                                if a not in ("--check", "--json")]
+        command = " ".join(shown)
+        res = update_sections(Path(args.doc), {SECTION: doc_section(rows, command, (load0, os.getloadavg()[0]))},
+                              command, check=args.check)
+        print(res.summary(), file=sys.stderr)
+        if args.check and not res.up_to_date:
+            return EXIT_CHECK_FAILED
+    return 0
+
+
+def _logged_rows(mcap_path: Path) -> int:
+    """Logged rows of the run's engine, from the MCAP's ``wmr_mj.engine.*`` metadata."""
+    from mcap.reader import make_reader
+
+    with open(mcap_path, "rb") as f:
+        for m in make_reader(f).iter_metadata():
+            if m.name.startswith("wmr_mj.engine."):
+                return int(m.metadata["n_logged"])
     return 0
 
 

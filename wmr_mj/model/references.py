@@ -218,6 +218,9 @@ def make_shape(kind: str, **kwargs) -> PathShape:
     return SHAPES[kind](**kwargs)
 
 
+SAMPLE_BLOCK = 1 << 16  # samples computed at a time by Reference.sample (bounds its temporaries)
+
+
 @dataclass(frozen=True)
 class ReferenceSamples:
     """A reference sampled at times ``t`` [s]; every array has the length of ``t``.
@@ -239,16 +242,16 @@ class ReferenceSamples:
     def pose(self) -> np.ndarray:
         """``(n, 3)`` array of ``(x_c, y_c, phi)``, made once and read-only (the controller's context and every
         engine's time series share it: 24 bytes a tick, once)."""
-        pose = np.column_stack([self.x, self.y, self.phi])
-        pose.setflags(write=False)
-        return pose
+        return _read_only(np.column_stack([self.x, self.y, self.phi]))
 
     @cached_property
     def twist(self) -> np.ndarray:
         """``(n, 2)`` array of ``(v [m/s], phidot [rad/s])``, made once and read-only."""
-        twist = np.column_stack([self.v, self.phidot])
-        twist.setflags(write=False)
-        return twist
+        return _read_only(np.column_stack([self.v, self.phidot]))
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False); return a  # noqa: E702
 
 
 @dataclass(frozen=True)
@@ -338,9 +341,27 @@ class Reference:
         self._sol = sol.sol
 
     def sample(self, t) -> ReferenceSamples:
-        """Sample the reference at times ``t`` [s] (0 <= t <= t_end + 1)."""
-        p = self.params
+        """Sample the reference at times ``t`` [s] (0 <= t <= t_end + 1), :data:`SAMPLE_BLOCK` times at a time into
+        the pose (n, 3) and twist (n, 2) arrays (values element by element: no bit changes; bounded temporaries)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
+        n = len(t)
+        pose, twist, q2, q2dot, q2ddot = (np.empty((n, k)) for k in (3, 2, 2, 2, 2))
+        for a in range(0, max(n, 1), SAMPLE_BLOCK):
+            sl = slice(a, a + SAMPLE_BLOCK)
+            self._sample_into(t[sl], pose[sl], twist[sl], q2[sl], q2dot[sl], q2ddot[sl])
+        out = ReferenceSamples(t=t, x=pose[:, 0], y=pose[:, 1], phi=pose[:, 2], phidot=twist[:, 1], v=twist[:, 0],
+                               q2=q2, q2dot=q2dot, q2ddot=q2ddot)
+        out.__dict__.update(pose=_read_only(pose), twist=_read_only(twist))  # the cached properties' values
+        return out
+
+    def _tangent_rate(self, t: np.ndarray) -> np.ndarray:
+        (vx, vy), (ax, ay) = self.shape.velocity(t), self.shape.acceleration(t)
+        return (vx * ay - vy * ax) / (vx * vx + vy * vy)
+
+    def _sample_into(self, t: np.ndarray, pose: np.ndarray, twist: np.ndarray, q2: np.ndarray, q2dot: np.ndarray,
+                     q2ddot: np.ndarray) -> None:
+        """The samples at ``t`` written into the given rows of the result's arrays."""
+        p = self.params
         z = self._sol(t)
         phi = z[0]
         x, y = self.shape.position(t)
@@ -353,30 +374,16 @@ class Reference:
             phid = (vx * ay - vy * ax) / sp2
             # d/dt of the tangent rate, by a centred difference of the analytic rate (d = 0 only)
             eps = 1e-5
-            def rate(tt):
-                vx2, vy2 = self.shape.velocity(tt)
-                ax2, ay2 = self.shape.acceleration(tt)
-                return (vx2 * ay2 - vy2 * ax2) / (vx2 * vx2 + vy2 * vy2)
-            phidd = (rate(t + eps) - rate(t - eps)) / (2 * eps)
+            phidd = (self._tangent_rate(t + eps) - self._tangent_rate(t - eps)) / (2 * eps)
         else:
             phid = (-vx * s + vy * c) / p.d_m
             phidd = (-ax * s + ay * c - phid * v) / p.d_m
         vdot = ax * c + ay * s + p.d_m * phid * phid
-        q2 = np.column_stack([z[1], z[2]])
-        q2dot = np.column_stack(wheel_rates_from_twist(v, phid, p))
-        q2ddot = np.column_stack(wheel_rates_from_twist(vdot, phidd, p))  # linear: accelerations alike
-        # x, y, phi are the columns of one (n, 3) array, the samples' pose: no second copy of them, and the dense
-        # output's (3, n) block is not kept alive by phi
-        pose = np.empty((len(t), 3))
         pose[:, 0], pose[:, 1], pose[:, 2] = x, y, phi
-        pose.setflags(write=False)
-        twist = np.empty((len(t), 2))
         twist[:, 0], twist[:, 1] = v, phid
-        twist.setflags(write=False)
-        out = ReferenceSamples(t=t, x=pose[:, 0], y=pose[:, 1], phi=pose[:, 2], phidot=twist[:, 1], v=twist[:, 0],
-                               q2=q2, q2dot=q2dot, q2ddot=q2ddot)
-        out.__dict__["pose"], out.__dict__["twist"] = pose, twist  # the cached properties' values
-        return out
+        q2[:, 0], q2[:, 1] = z[1], z[2]
+        q2dot[:, 0], q2dot[:, 1] = wheel_rates_from_twist(v, phid, p)
+        q2ddot[:, 0], q2ddot[:, 1] = wheel_rates_from_twist(vdot, phidd, p)  # linear: accelerations alike
 
 
 def check_given_heading(shape: PathShape, samples: ReferenceSamples, tol_rad: float = 0.1) -> HeadingCheck | None:

@@ -80,6 +80,9 @@ class PoseTracker:
 
 
 
+_POSE_BLOCK = 1 << 16  # ticks of the pose integration at a time (bounds its temporaries)
+
+
 def integrate_pose(setup: ClosedLoopSetup, q2: np.ndarray, q2dot: np.ndarray, acc_start: np.ndarray,
                    acc_end: np.ndarray, twist=None) -> np.ndarray:
     """COM pose at the ticks from wheel angles/rates at the ticks and the wheel accelerations
@@ -93,24 +96,32 @@ def integrate_pose(setup: ClosedLoopSetup, q2: np.ndarray, q2dot: np.ndarray, ac
     if twist is None:
         def twist(a, b):
             return twist_from_wheel_rates(a, b, p)
-    # phi' = h (theta_r' - theta_l') integrates exactly
-    phi = phi0 + twist(q2[:, 0] - q2[0, 0], q2[:, 1] - q2[0, 1])[1]
-    v, w = twist(q2dot[:, 0], q2dot[:, 1])
-    c, s = np.cos(phi), np.sin(phi)
-    fx, fy = v * c, v * s
-    vdot_a = twist(acc_start[:, 0], acc_start[:, 1])[0]
-    vdot_b = twist(acc_end[:, 0], acc_end[:, 1])[0]
-    dfx_a = vdot_a * c[:-1] - v[:-1] * w[:-1] * s[:-1]
-    dfy_a = vdot_a * s[:-1] + v[:-1] * w[:-1] * c[:-1]
-    dfx_b = vdot_b * c[1:] - v[1:] * w[1:] * s[1:]
-    dfy_b = vdot_b * s[1:] + v[1:] * w[1:] * c[1:]
-    dt = np.diff(setup.ticks.t[: len(q2)])
-    ix = 0.5 * dt * (fx[:-1] + fx[1:]) + dt**2 / 12.0 * (dfx_a - dfx_b)
-    iy = 0.5 * dt * (fy[:-1] + fy[1:]) + dt**2 / 12.0 * (dfy_a - dfy_b)
+    # in blocks of _POSE_BLOCK ticks (each value element by element, as over the whole run: no bit changes),
+    # which bounds the temporaries; out holds d cos(phi), d sin(phi), phi until the axle path is summed
+    n = len(q2)
+    out, ix, iy = np.empty((n, 3)), np.empty(max(n - 1, 0)), np.empty(max(n - 1, 0))
+    t = setup.ticks.t
+    for a in range(0, n, _POSE_BLOCK):
+        b, e = min(n, a + _POSE_BLOCK), min(n, a + _POSE_BLOCK + 1)  # rows a..b-1, and one more for the interval
+        # phi' = h (theta_r' - theta_l') integrates exactly
+        phi = phi0 + twist(q2[a:e, 0] - q2[0, 0], q2[a:e, 1] - q2[0, 1])[1]
+        v, w = twist(q2dot[a:e, 0], q2dot[a:e, 1])
+        c, s = np.cos(phi), np.sin(phi)
+        out[a:b, 0], out[a:b, 1], out[a:b, 2] = (d * c)[: b - a], (d * s)[: b - a], phi[: b - a]
+        fx, fy = v * c, v * s
+        vdot_a = twist(acc_start[a:e - 1, 0], acc_start[a:e - 1, 1])[0]
+        vdot_b = twist(acc_end[a:e - 1, 0], acc_end[a:e - 1, 1])[0]
+        dfx_a = vdot_a * c[:-1] - v[:-1] * w[:-1] * s[:-1]
+        dfy_a = vdot_a * s[:-1] + v[:-1] * w[:-1] * c[:-1]
+        dfx_b = vdot_b * c[1:] - v[1:] * w[1:] * s[1:]
+        dfy_b = vdot_b * s[1:] + v[1:] * w[1:] * c[1:]
+        dt = np.diff(t[a:e])
+        ix[a:e - 1] = 0.5 * dt * (fx[:-1] + fx[1:]) + dt**2 / 12.0 * (dfx_a - dfx_b)
+        iy[a:e - 1] = 0.5 * dt * (fy[:-1] + fy[1:]) + dt**2 / 12.0 * (dfy_a - dfy_b)
     xa0, ya0 = axle_from_com(x0, y0, phi0, p)
-    xa = xa0 + np.concatenate([[0.0], np.cumsum(ix)])
-    ya = ya0 + np.concatenate([[0.0], np.cumsum(iy)])
-    return np.column_stack([xa + d * c, ya + d * s, phi])
+    out[:, 0] += xa0 + np.concatenate([[0.0], np.cumsum(ix)])  # d cos(phi) + xa, as xa + d cos(phi)
+    out[:, 1] += ya0 + np.concatenate([[0.0], np.cumsum(iy)])
+    return out
 
 
 class AnalyticEngine:

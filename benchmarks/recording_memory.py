@@ -138,8 +138,9 @@ def doc_section(rows: list[dict], command: str, load: tuple[float, float]) -> st
         ticks = (b["duration_s"] - a["duration_s"]) * 2000.0
         growth = b["peak_rss_mb"] - a["peak_rss_mb"]
         L.append(f"From {a['duration_s']:g} s to {b['duration_s']:g} s the peak grows by {growth:.0f} MB, "
-                 f"{growth * 2**20 / ticks:.0f} bytes a control tick (the run's own time series and reference; "
-                 f"the recordings' part stays flat).")
+                 f"{growth * 2**20 / ticks:.0f} bytes a control tick; the recording phase adds "
+                 f"{a['recording_phase_adds_mb']:.0f} MB at {a['duration_s']:g} s and "
+                 f"{b['recording_phase_adds_mb']:.0f} MB at {b['duration_s']:g} s.")
     L.append("<!-- end unchecked -->")
     return "\n".join(L) + "\n"
 

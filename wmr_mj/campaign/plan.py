@@ -3,7 +3,8 @@
 Robustness means the controller does not know the perturbation. A scenario's keys split in two:
 
 * **controller keys**, what the controller is built from: ``[robot]`` (the robot the controller is
-  designed for), ``[model]``, ``[reference]``, ``[design]``, ``[controller]`` and
+  designed for), ``[model]``, ``[reference]``, ``[design]``, ``[controller]``, ``[sensors]`` (the pose
+  sensor's rate and latency are part of the controller's context) and
   ``simulation.duration_s``, ``simulation.control_period_s``. The design (SQS, eqs. 20-26), the
   reference sampled at the control ticks and the feedforward (eq. 28) are computed once per distinct
   combination of these: once per campaign when no factor touches them;
@@ -14,10 +15,17 @@ A sample runs exactly what ``wmr-mj run BASE --set ...`` with its values runs: t
 plant and start state (tested), so the command printed for a sample reproduces it alone.
 
 The certificate of each sample (:meth:`CampaignPlan.certificate`) is the nominal design's ``W`` and
-``K`` checked on the linearisations (eq. 26) of the *sample's* plant at the design's nominal points,
+``K`` checked on the linearisations (eq. 26) of the *sample's* plant (:func:`plant_model`: the reduced
+model of ``[plant]``, the one the analytic engine integrates) at the design's nominal points,
 ``lambda_max(W A_cl,i^T + A_cl,i W)`` with ``A_cl,i = A_i - B_i K`` (eqs. 21-23), beside the spectral
 radius of the zero-order-hold loop at the sample's control period (the continuous certificate does
-not see the hold; docs/control-rate.md).
+not see the hold; docs/control-rate.md). The points are the design's nominal wheel rates: the
+controller makes the plant follow the design's wheel references, so the error dynamics of the plant
+are its linearisation along them (the plant's mismatch with the feedforward is a forcing term, which
+a quadratic stability certificate does not see). What the 4-state model cannot express is left out
+and said so in docs/robustness.md: motor inductance (``[motor] model = "dcmotor"``: the quasi-static
+motor of the plant's constants is checked), delays and voltage quanta (as the hold), slip and
+contact (``[mujoco]``, ``[terrain]`` roughness and patches).
 """
 
 from __future__ import annotations
@@ -38,15 +46,17 @@ from wmr_mj.campaign.keys import unflatten
 from wmr_mj.engines.setup import ClosedLoopSetup, build_closed_loop
 from wmr_mj.model.kinematics import wrap_angle
 from wmr_mj.model.linearization import linearise
-from wmr_mj.model.params import RobotParams
+from wmr_mj.model.plant_model import PlantModel
+from wmr_mj.model.plant_params import PlantParams
 from wmr_mj.model.reduced_model import ReducedModel
 from wmr_mj.scenario import Scenario
 from wmr_mj.scenario.loading import deep_merge, validate
+from wmr_mj.scenario.terrain_section import gravity_vector
 
 __all__ = ["CONTROLLER_SECTIONS", "CONTROLLER_SIM_KEYS", "ControllerParts", "CampaignPlan", "controller_key",
-           "is_controller_key", "sample_setup", "plant_robot", "initial_pose"]
+           "is_controller_key", "sample_setup", "plant_model", "initial_pose"]
 
-CONTROLLER_SECTIONS = ("robot", "model", "reference", "design", "controller")
+CONTROLLER_SECTIONS = ("robot", "model", "reference", "design", "controller", "sensors")
 CONTROLLER_SIM_KEYS = ("duration_s", "control_period_s")
 #: Most controllers the client builds before the run; beyond that each worker builds its own (cached).
 PREBUILT_MAX = 16
@@ -60,7 +70,7 @@ def is_controller_key(key: str) -> bool:
 
 def controller_key(scenario: Scenario) -> str:
     """The controller keys of ``scenario`` as canonical text (equal text: the same controller)."""
-    what = {s: getattr(scenario, s) for s in ("reference", "design", "controller")}
+    what = {s: getattr(scenario, s) for s in ("reference", "design", "controller", "sensors")}
     what["robot"] = dataclasses.asdict(scenario.robot)
     what["model"] = scenario.model_variant
     what["simulation"] = {k: scenario.simulation[k] for k in CONTROLLER_SIM_KEYS}
@@ -75,10 +85,27 @@ class ControllerParts:
     setup: ClosedLoopSetup  # its scenario is the first sample that needed it; only its controller parts are used
 
 
-def plant_robot(scenario: Scenario) -> RobotParams:
-    """The parameters of the sample's plant in the reduced model (the robot itself until a ``[plant]``
-    section says how the real robot differs)."""
-    return scenario.robot
+def plant_model(scenario: Scenario) -> ReducedModel | PlantModel:
+    """The reduced model of the sample's plant (as the analytic engine's
+    :func:`~wmr_mj.engines.analytic_stressed.analytic_plant_model`): the design variant's
+    :class:`ReducedModel` of the plant's robot keys while the plant is mechanically the design robot
+    (``[plant.robot]``/``[plant.scale]`` only) on level ground, else the corrected
+    :class:`~wmr_mj.model.plant_model.PlantModel` (unequal wheels and motors, payload, slope)."""
+    pl = scenario.plant_params if scenario.plant_params is not None else PlantParams.of(scenario.robot)
+    g = gravity_vector(scenario.terrain)
+    plane = (float(g[0]), float(g[1]))
+    if pl.mechanically_nominal and plane == (0.0, 0.0):
+        return ReducedModel(pl.robot, scenario.design_variant)
+    return PlantModel(pl, plane)
+
+
+def _plant_key(model) -> str:
+    if isinstance(model, ReducedModel):
+        return json.dumps(["reduced", dataclasses.asdict(model.params), model.variant], sort_keys=True)
+    pl = model.plant
+    return json.dumps(["plant", dataclasses.asdict(pl.robot), pl.wheel_radius_m, pl.K_T_NmA, pl.K_b_Vs, pl.R_a_ohm,
+                       pl.payload_kg, pl.payload_com_m, pl.payload_size_m, model.gravity_plane_mps2],
+                      sort_keys=True, default=list)
 
 
 def initial_pose(setup: ClosedLoopSetup, sim: dict) -> np.ndarray:
@@ -93,15 +120,12 @@ def initial_pose(setup: ClosedLoopSetup, sim: dict) -> np.ndarray:
 
 
 def sample_setup(parts: ControllerParts, scenario: Scenario) -> ClosedLoopSetup:
-    """The run set-up of one sample: the shipped controller, the sample's scenario (plant) and start."""
+    """The run set-up of one sample: the shipped controller (every field of the nominal set-up, its
+    context and controller kind included), the sample's scenario (plant) and start."""
     c = parts.setup
-    model = c.model if plant_robot(scenario) == c.model.params and scenario.model_variant == c.model.variant \
-        else ReducedModel(plant_robot(scenario), scenario.model_variant)
-    return ClosedLoopSetup(scenario=scenario, model=model, reference=c.reference, ticks=c.ticks,
-                           control_period_s=c.control_period_s, controller=c.controller, report=c.report,
-                           initial_pose=initial_pose(c, scenario.simulation), initial_q2=c.ticks.q2[0].copy(),
-                           initial_q2dot=c.ticks.q2dot[0].copy(), heading_check=c.heading_check,
-                           warnings=list(c.warnings))
+    return dataclasses.replace(c, scenario=scenario, initial_pose=initial_pose(c, scenario.simulation),
+                               initial_q2=c.ticks.q2[0].copy(), initial_q2dot=c.ticks.q2dot[0].copy(),
+                               warnings=list(c.warnings))
 
 
 def zoh_spectral_radii(A: np.ndarray, B: np.ndarray, K: np.ndarray, Tc: float) -> np.ndarray:
@@ -165,14 +189,22 @@ class CampaignPlan:
 
         Returns ``{"certified", "cert_max_eig", "zoh_spectral_radius"}``.
         """
-        robot = plant_robot(scenario)
-        key = (parts.key, json.dumps(dataclasses.asdict(robot), sort_keys=True), scenario.design_variant,
-               scenario.simulation["control_period_s"])
+        model = plant_model(scenario)
+        key = (parts.key, _plant_key(model), scenario.simulation["control_period_s"],
+               json.dumps(initial_pose(parts.setup, scenario.simulation).tolist())
+               if isinstance(model, PlantModel) and any(model.gravity_plane_mps2) else "")
         hit = self._certs.get(key)
         if hit is not None:
             return hit
         rep = parts.setup.report
-        nom = linearise(ReducedModel(robot, scenario.design_variant), rep.nominal.t, rep.nominal.q2dot)
+        t = rep.nominal.t
+        phi = None
+        if isinstance(model, PlantModel) and any(model.gravity_plane_mps2):
+            # the plant's heading along the design's wheel references (rolling: phi is linear in q2)
+            ref = parts.setup.reference.sample(np.asarray(t, float))
+            phi0 = initial_pose(parts.setup, scenario.simulation)[2]
+            phi = phi0 + (ref.q2 - parts.setup.ticks.q2[0]) @ model.J[1]
+        nom = linearise(model, t, rep.nominal.q2dot, phi)
         cert = certify(rep.design.W, rep.design.K, list(nom.A), list(nom.B))
         rho = zoh_spectral_radii(nom.A, nom.B, rep.design.K, scenario.simulation["control_period_s"])
         out = {"certified": bool(cert.certified), "cert_max_eig": float(cert.max_eig),

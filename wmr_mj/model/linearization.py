@@ -46,13 +46,17 @@ class NominalPoints:
         return len(self.t)
 
 
-def linearise(model: ReducedModel, t: np.ndarray, q2dot: np.ndarray) -> NominalPoints:
-    """Linear models (eq. 26) of ``model`` at the nominal wheel rates ``q2dot`` (n, 2)."""
+def linearise(model: ReducedModel, t: np.ndarray, q2dot: np.ndarray, phi=None) -> NominalPoints:
+    """Linear models (eq. 26) of ``model`` at the nominal wheel rates ``q2dot`` (n, 2).
+
+    ``model`` is a :class:`ReducedModel` or a :class:`wmr_mj.model.plant_model.PlantModel` (anything with
+    ``M_R``, ``N1`` and ``N0``); ``phi`` (n,) [rad] are the headings at the points, which a plant on a slope
+    needs (its gravity torque depends on ``q2`` through the heading)."""
     q2dot = np.atleast_2d(np.asarray(q2dot, float))
     n = len(q2dot)
     N2 = np.broadcast_to(model.M_R, (n, 2, 2)).copy()
     N1 = model.N1(q2dot)
-    N0 = model.N0(q2dot)
+    N0 = model.N0(q2dot) if phi is None else model.N0(q2dot, phi)
     N2inv = np.linalg.inv(N2)
     A = np.zeros((n, 4, 4))
     A[:, 0:2, 2:4] = np.eye(2)

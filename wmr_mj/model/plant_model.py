@@ -86,6 +86,18 @@ class PlantModel:
         cb = np.stack([-mx * w * w, mx * v * w], axis=-1)
         return cb @ self.J
 
+    def coriolis_torque_jacobian(self, q2dot: np.ndarray) -> np.ndarray:
+        """``dc/dq2' = J^T [[0, -2 m x_G omega], [m x_G omega, m x_G v]] J`` [N m s/rad], shape (..., 2, 2)."""
+        q2dot = np.asarray(q2dot, dtype=float)
+        v, w = self.twist(q2dot[..., 0], q2dot[..., 1])
+        mx = self.coriolis_coefficient
+        D = np.zeros(q2dot.shape[:-1] + (2, 2))
+        D[..., 0, 1] = -2.0 * mx * w
+        D[..., 1, 0] = mx * w
+        D[..., 1, 1] = mx * v
+        J = self.J
+        return J.T @ D @ J
+
     def gravity_torque(self, phi) -> np.ndarray:
         """Wheel torques [N m] of the in-plane gravity at heading ``phi`` [rad], shape (..., 2)."""
         gx, gy = self.gravity_plane_mps2
@@ -114,6 +126,29 @@ class PlantModel:
         """``diag(1/K_m1) (c(q2') + K_m2 q2')`` [V], shape (..., 2)."""
         q2dot = np.asarray(q2dot, dtype=float)
         return (self.coriolis_torque(q2dot) + self.K_m2_Nms * q2dot) / self.K_m1_NmV
+
+    def N1(self, q2dot: np.ndarray) -> np.ndarray:
+        """``N_1i = dC_R/dq2' = diag(1/K_m1) (dc/dq2' + diag(K_m2))`` [V s/rad] (eq. 25), shape (..., 2, 2)."""
+        return (self.coriolis_torque_jacobian(q2dot) + np.diag(self.K_m2_Nms)) / self.K_m1_NmV[:, None]
+
+    def N0(self, q2dot: np.ndarray, phi=None) -> np.ndarray:
+        """``N_0i = dC_R/dq2`` [V/rad] (eq. 25), shape (..., 2, 2): zero on a level floor; on a slope the
+        gravity torque turns with the heading ``phi = phi_0 + J[1] . (q2 - q2_0)`` (rolling), so
+        ``N_0 = -diag(1/K_m1) (d tau_g/d phi) J[1]^T`` at the headings ``phi`` [rad] of the points (required
+        then: ``C_R`` here stands for ``C_R - diag(1/K_m1) tau_g(phi(q2))``)."""
+        shape = np.shape(q2dot)[:-1] + (2, 2)
+        gx, gy = self.gravity_plane_mps2
+        if gx == 0.0 and gy == 0.0:
+            return np.zeros(shape)
+        if phi is None:
+            raise ValueError("PlantModel.N0: on a slope the linearisation needs the headings phi of the points")
+        phi = np.broadcast_to(np.asarray(phi, dtype=float), shape[:-2])
+        c, s = np.cos(phi), np.sin(phi)
+        ge_x, ge_y = gx * c + gy * s, -gx * s + gy * c       # d ge_x/d phi = ge_y, d ge_y/d phi = -ge_x
+        mx, my = self.plant.first_moment_kgm
+        dQ = np.stack([self.plant.mass_kg * ge_y, -mx * ge_x - my * ge_y], axis=-1)
+        dtau = dQ @ self.J                                   # d tau_g / d phi, (..., 2)
+        return -(dtau / self.K_m1_NmV)[..., :, None] * self.J[1][None, :]
 
     def wheel_acceleration(self, q2dot: np.ndarray, voltage: np.ndarray, phi=None) -> np.ndarray:
         """``q2''`` [rad/s^2] at wheel rates ``q2dot`` and voltages (quasi-static motors), with gravity at ``phi``."""

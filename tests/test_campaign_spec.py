@@ -134,6 +134,14 @@ BAD = [
      "factors: sample 0 (simulation.control_period_s = "),
     ("grid without levels", BASE.replace("samples = 16\n", "").replace("seed = 7", 'method = "grid"') + FAC, "factors.mujoco.wheel_friction: a grid needs values"),
     ("not TOML", "base = \n", "is not valid TOML"),
+    # the [plant] keys of issue 9 (payload, motor constants, wheel radii campaigns)
+    ("unknown [plant] key", BASE + '[factors."plant.payload_kgx"]\nuniform = [0, 1]\n', "factors.plant.payload_kgx: unknown key in [plant]"),
+    ("unknown [plant.scale] key", BASE + '[factors."plant.scale.K_T"]\nuniform = [0.7, 1.3]\n', "factors.plant.scale.K_T: unknown key in [plant.scale]"),
+    ("plant range", BASE + '[factors."plant.payload_kg"]\nuniform = [-5.0, 40.0]\n', "-5 lies outside the range of plant.payload_kg"),
+    ("plant factor range", BASE + '[factors."plant.K_T_factor_right"]\nuniform = [0.0, 1.3]\n', "lies outside the range of plant.K_T_factor_right"),
+    ("scale of a per-side radius", BASE + '[factors."plant.wheel_radius_left_m"]\nscale = [0.98, 1.02]\n', "factors.plant.wheel_radius_left_m.scale: plant.wheel_radius_left_m has no number"),
+    ("a plant sample that fails validation", BASE.replace('"simulation.duration_s" = 1.0', '"simulation.duration_s" = 1.0\n"plant.robot.r_m" = 0.1')
+     + '[factors."plant.scale.r_m"]\nuniform = [0.98, 1.02]\n', "plant.scale.r_m: also set in [plant.robot]"),
 ]
 
 

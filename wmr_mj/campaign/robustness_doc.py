@@ -21,7 +21,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from wmr_mj.campaign.findings import FINDINGS, generic
+from wmr_mj.campaign import plant_findings
+from wmr_mj.campaign.findings import FINDINGS as _FINDINGS, generic
 from wmr_mj.campaign.report import report_numbers, run_command, write_report
 from wmr_mj.campaign.spec import Campaign, load_campaign
 from wmr_mj.campaign.sweep import run_sweep
@@ -29,12 +30,14 @@ from wmr_mj.shipped import shipped_dir
 
 __all__ = ["CAMPAIGNS", "generate", "main", "file_fingerprint", "stale", "check"]
 
-#: The shipped campaigns in the order of the document. Payload, motor constants and wheel radii need the
-#: [plant] section of issue 9 (how the real robot differs from the design robot) and are added with it.
-CAMPAIGNS = ("offsets_circle", "friction_ellipse", "encoder", "control_period", "joint")
+#: The shipped campaigns in the order of the document.
+CAMPAIGNS = ("offsets_circle", "payload_circle", "motor_constants", "wheel_radii", "friction_ellipse", "encoder",
+             "control_period", "joint")
 _FIG_MAIN = {"friction_ellipse": "mujoco.wheel_friction", "encoder": "mujoco.encoder_counts_per_rev",
              "control_period": "simulation.control_period_s", "offsets_circle": "simulation.initial_offset_y_m",
-             "joint": "mujoco.wheel_friction"}
+             "joint": "mujoco.wheel_friction", "payload_circle": "plant.payload_kg",
+             "motor_constants": "plant.K_T_factor_right", "wheel_radii": "plant.wheel_radius_right_m"}
+FINDINGS = {**_FINDINGS, **plant_findings.FINDINGS}
 
 
 def _path(name: str) -> Path:
@@ -111,10 +114,20 @@ def generate(out_md: Path | None, runs: Path, workers: int, small: int | None = 
              "nominal robot; every row's certificate is that design's W and K checked on the linearisations of the "
              "sample's plant, so each table says what the certificate predicted and what physics did. Every "
              "number and every finding below is computed from the rows.", "",
-             "Not here yet: payload (0 to 40 kg), motor constants (K_T and R_a +-30 %, eq. 24's input uncertainty) "
-             "and unequal wheel radii (+-2 %) need the `[plant]` keys of issue 9 (how the real robot differs from "
-             "the design robot), which have not landed; `robot.*` factors change the design robot, i.e. the "
-             "controller is redesigned for them, which is not a robustness question.", "",
+             "What the certificate of a row evaluates: the nominal W and K on the linearisations (eq. 26) of the "
+             "reduced model of the sample's plant, the model the analytic engine integrates (docs/plant-model.md): "
+             "`[plant]` payload (mass, centre, inertia), unequal wheel radii (the asymmetric mass matrix and "
+             "Coriolis term of J = [[r_R/2, r_L/2], [r_R/(2b), -r_L/(2b)]]), per-side motor constants K_T, K_b, R_a "
+             "(per-side K_m1, K_m2) and `[plant.robot]`/`[plant.scale]` keys, and on a slope the gravity torque's "
+             "dependence on the heading (N_0), at the design's nominal wheel rates (the controller makes the plant "
+             "follow the design's wheel references; the plant's mismatch with the feedforward is a forcing term, "
+             "which a quadratic stability certificate does not see). Not in the 4-state model, so not in the "
+             "certificate: motor inductance (`[motor] model = \"dcmotor\"`: the quasi-static motor of the same "
+             "constants is evaluated), the zero-order hold (its spectral radius is the column `zoh_spectral_radius`), "
+             "delays and voltage quanta, slip and contact (`[mujoco]`, rough ground and friction patches), encoder "
+             "quantisation and noise, and the pose (the law feeds back wheel angles and rates only). `robot.*` "
+             "factors change the design robot, i.e. the controller is redesigned for them, which is not a "
+             "robustness question.", "",
              "Speed of campaigns: [campaign-scaling.md](campaign-scaling.md).", ""]
     docs_figs = out_md.parent / "figures" / "robustness" if out_md is not None else None
     for name in names:

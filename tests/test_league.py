@@ -62,6 +62,12 @@ def test_league_document_regenerates_and_checks(tmp_path):
     for s in ("paper_circle", "paper_ellipse", "lemniscate", "line", "ellipse_slippery", "ellipse_135v"):
         assert f"### {s}" in text
     assert "## Finding" in text and "SQS loses wherever the pose error is invisible to the wheels" in text
+    # the headline README.md copies: the line's final distances of sqs / sqs_pose (kanayama not run: "-")
+    head = text.split("<!-- generated league-summary")[1].split("<!-- end generated league-summary")[0]
+    line = next(x for x in head.splitlines() if x.startswith("| line started 5 cm"))
+    assert line.count(" | -") == 2                              # kanayama is not in this league
+    ell = next(x for x in head.splitlines() if x.startswith("| paper_ellipse"))
+    assert ell.count(" | -") == 2                               # nor is lqr
     r = _cli(*args, "--check")
     assert r.returncode == 0, r.stderr
     doc.write_text(text.replace("| sqs |", "| sqs* |", 1))

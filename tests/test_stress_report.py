@@ -100,3 +100,22 @@ def test_committed_report_covers_every_stress_scenario():
         assert (REPO / "scenarios" / f"{name}.toml").is_file()
     for name in ("paper_circle", "paper_ellipse"):
         assert f"### {name}" in text
+
+
+def test_summary_counts_and_limits_follow_the_numbers():
+    """README.md's copy of the summary: held / broken counts from the rows, limits from the limit rows."""
+    from wmr_mj.checks.stress_report_text import summary
+
+    rows = [{"label": "a", "mujoco": _fig(1.5e-3)}, {"label": "b", "mujoco": _fig(9.39, werr=4.6e-5)},
+            {"label": "c", "mujoco": _fig(1e-3, completed=False, t_end=12.32)}]
+    ok = {"stable": True, "completed": True, "max_wheel_error_rad": 1e-4, "max_dist_m": 1e-3}
+    bad = {"stable": False, "completed": False, "max_wheel_error_rad": 1.0, "max_dist_m": 1.0}
+    ind = [{"tau_ms": t, "analytic": ok if t < 35 else bad, "mujoco": ok if t < 30 else bad} for t in (0, 10, 30, 35)]
+    dl = [{"delay_ms": d, **{f"{k}_{e}": ok if d <= lim else bad for k, lim in (("sensing", 0.25),
+                                                                              ("actuation", 0.625))
+                            for e in ("analytic", "mujoco")}} for d in (0, 0.125, 0.25, 0.375, 0.5, 0.625, 0.75)]
+    s = summary(rows, {}, {"paper_circle": {"inductance": (0.035, ind), "delay": ({}, dl)}})
+    assert "on 1 of 3 stressed plants" in s and "a (1.5 mm)" in s and "It breaks on 2" in s
+    assert "**b** ends 9.39 m off the path" in s and "4.6e-05 rad" in s and "**c** diverges at t = 12.32 s" in s
+    assert "L/R of 10 ms on paper_circle" in s                     # 30 ms fails on MuJoCo: the last good is 10
+    assert "sensing 0.25 ms and actuation 0.625 ms on paper_circle" in s

@@ -209,27 +209,29 @@ def generate(progress=None, duration_s: float | None = None, limits: bool = True
 
 
 def cmd_stress(args) -> int:
-    """``wmr-mj stress [--out docs/stress.md] [--force] [--check]``."""
+    """``wmr-mj stress [--out docs/stress.md] [--force] [--check]``: writes (or checks) the document and
+    README.md's copy of its summary."""
+    from wmr_mj.checks.docgen import EXIT_CHECK_FAILED, ensure_writable, update_copies, update_document
+    from wmr_mj.checks.stress_report_text import COMMAND
+
     out = Path(args.out)
     progress = None if getattr(args, "json", False) else (lambda m: print(m, file=sys.stderr, flush=True))
     if args.check:
         if not out.is_file():
             raise ConfigError(f"--check: {out} is not a file")
-        text = generate(progress)
-        if out.read_text(encoding="utf-8") != text:
-            print(f"wmr-mj: {out} differs from a fresh run; regenerate it with 'wmr-mj stress --out {out} --force'",
-                  file=sys.stderr)
-            return 1
-        print(f"{out}: up to date")
-        return 0
-    if out.exists() and not args.force:
+    elif out.exists() and not args.force:
         raise ConfigError(f"--out: {out} exists; pass --force to regenerate it")
+    else:
+        ensure_writable(out)
     text = generate(progress)
-    tmp = out.with_name(f".{out.name}.partial")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        tmp.replace(out)
-    except OSError as e:
-        raise ConfigError(f"--out: cannot write {out}: {e.strerror or e}") from None
-    print(f"wrote {out}")
+    docs = [update_document(out, text, check=args.check), *update_copies(text, out, COMMAND, check=args.check)]
+    stale = [d for d in docs if not d.up_to_date] if args.check else []
+    for d in docs:
+        print(f"{d.path}: " + ("up to date" if args.check and d.up_to_date else "differs from a fresh run" if args.check
+                               else "written"), file=sys.stderr if d in stale else sys.stdout)
+        if d in stale and d.diff:
+            print(d.diff, file=sys.stderr)
+    if stale:
+        print(f"wmr-mj: regenerate with '{COMMAND}'", file=sys.stderr)
+        return EXIT_CHECK_FAILED
     return 0

@@ -7,11 +7,14 @@ Every number comes from the rows; the verdicts and findings are rules on those n
 from __future__ import annotations
 
 from wmr_mj.checks.control_rate import STABLE_WHEEL_ERROR_RAD
+from wmr_mj.checks.docgen import section_text
 
 __all__ = ["render", "finding", "BROKEN_DIST_M"]
 
 #: A COM error beyond this [m] is a failure of the path tracker (the robot is 0.69 m long).
 BROKEN_DIST_M = 0.05
+#: The command that regenerates docs/stress.md (and README.md's copy of its summary).
+COMMAND = "wmr-mj stress --out docs/stress.md --force"
 
 _HEAD = ("| run | engine | max COM error [m] | max wheel-angle error seen [rad] | odometry drift at the end [m] | "
          "max slip [mm/s] | peak voltage [V] | peak current [A] | max heading error [rad] |")
@@ -119,6 +122,7 @@ def render(rows: list[dict], nominal: dict, agree: list, limits: dict, mujoco_ve
          "motor current (both wheels). Full runs (50 s); the nominal run of each block is the nominal "
          "scenario at the stress run's control period and physics step.",
          ""]
+    L += ["## Summary", "", section_text("stress-summary", COMMAND, summary(rows, nominal, limits)), ""]
     L += ["## Results", "", _HEAD, "|---|---|---|---|---|---|---|---|---|"]
     shown = set()
     for row in rows:
@@ -162,6 +166,45 @@ def render(rows: list[dict], nominal: dict, agree: list, limits: dict, mujoco_ve
     return "\n".join(L) + "\n"
 
 
+def inductance_answer(rows: list[dict]) -> tuple[float, float | None]:
+    """``(largest L/R [ms] that tracks on both engines below the first that does not, that first or None)``."""
+    ok = [r["tau_ms"] for r in rows if all(_verdict(r[e], rows[0][e]) == "yes" for e in ("analytic", "mujoco"))]
+    first_bad = next((r["tau_ms"] for r in rows if r["tau_ms"] not in ok), None)
+    return max(t for t in ok if first_bad is None or t < first_bad), first_bad
+
+
+def delay_answer(rows: list[dict], kind: str) -> tuple[float, float | None]:
+    """``(largest ``kind`` delay [ms] stable on both engines below the first that is not, that first or None)``."""
+    ok = [r["delay_ms"] for r in rows if r[f"{kind}_analytic"]["stable"] and r[f"{kind}_mujoco"]["stable"]]
+    bad = next((r["delay_ms"] for r in rows if r["delay_ms"] not in ok), None)
+    return max(d for d in ok if bad is None or d < bad), bad
+
+
+def summary(rows: list[dict], nominal: dict, limits: dict) -> str:
+    """The headline paragraph (``README.md`` copies it): which stressors the paper's controller holds on MuJoCo,
+    which break it and how, and the inductance and delay limits; every figure from the rows."""
+    held, broke = [], []
+    for row in rows:
+        r = row["mujoco"]
+        if not r["completed"]:
+            broke.append(f"**{row['label']}** diverges at t = {r['t_end_s']:.4g} s")
+        elif r["max_dist_m"] > BROKEN_DIST_M:
+            broke.append(f"**{row['label']}** ends {r['final_dist_m']:.3g} m off the path while the wheel-angle error "
+                         f"stays {r['max_wheel_error_rad']:.2g} rad (the wheel feedback cannot see it)")
+        else:
+            held.append(f"{row['label']} ({r['max_dist_m'] * 1e3:.3g} mm)")
+    s = (f"On MuJoCo the paper's controller keeps the COM within {BROKEN_DIST_M * 1e3:g} mm of its reference on "
+         f"{len(held)} of {len(rows)} stressed plants (max COM error): {', '.join(held)}. "
+         f"It breaks on {len(broke)}: {'; '.join(broke)}.")
+    if limits:
+        ind = ", ".join(f"{inductance_answer(lim['inductance'][1])[0]:g} ms on {name}" for name, lim in limits.items())
+        dl = ", ".join(f"sensing {delay_answer(lim['delay'][1], 'sensing')[0]:g} ms and actuation "
+                       f"{delay_answer(lim['delay'][1], 'actuation')[0]:g} ms on {name}" for name, lim in limits.items())
+        s += (f" At 2 kHz the gains keep tracking up to an electrical time constant L/R of {ind}, and tolerate "
+              f"loop delays of {dl} (both engines).")
+    return s + "\n"
+
+
 def _limits_section(limits: dict) -> list[str]:
     from wmr_mj.checks.stress_limits import SUBSTEPS
 
@@ -201,11 +244,9 @@ def _limits_section(limits: dict) -> list[str]:
                          f"the loop oscillates" + (f" in a limit cycle held by wheel slip (up to "
                                                    f"{r['max_abs_slip_long_mps'] * 1e3:.2g} mm/s)" if eng == "mujoco"
                                                    else "") + ".")
-        ok = [r["tau_ms"] for r in rows if all(_verdict(r[e], rows[0][e]) == "yes" for e in ("analytic", "mujoco"))]
-        first_bad = next((r["tau_ms"] for r in rows if r["tau_ms"] not in ok), None)
-        ok = [t for t in ok if first_bad is None or t < first_bad]
-        L.append(f"- **Answer**: the paper's gains keep tracking at 2 kHz up to L/R = {max(ok):g} ms on both engines "
-                 f"(linear bound {tau_lim * 1e3:.3g} ms), {max(ok) / 0.21:.0f} times the assumed motor's 0.21 ms"
+        best, first_bad = inductance_answer(rows)
+        L.append(f"- **Answer**: the paper's gains keep tracking at 2 kHz up to L/R = {best:g} ms on both engines "
+                 f"(linear bound {tau_lim * 1e3:.3g} ms), {best / 0.21:.0f} times the assumed motor's 0.21 ms"
                  + (f"; from {first_bad:g} ms they do not." if first_bad is not None else "."))
         L.append("")
     L += ["## Loop delay: how much latency do the paper's gains tolerate?", "",
@@ -242,10 +283,8 @@ def _limits_section(limits: dict) -> list[str]:
                          f"and answers with K_p omega tau; that torque exceeds the wheels' grip, they slip (up to "
                          f"{x['max_abs_slip_long_mps']:.3g} m/s before the end), and a slipping wheel has only its own "
                          "spin inertia, for which the paper's gains need a faster hold (see the ice strip above).")
-            ok = [r["delay_ms"] for r in rows if r[f"{kind}_analytic"]["stable"] and r[f"{kind}_mujoco"]["stable"]]
-            bad = next((r["delay_ms"] for r in rows if r["delay_ms"] not in ok), None)
-            ok = [d for d in ok if bad is None or d < bad]
-            L.append(f"- **Answer ({kind})**: the paper's gains tolerate {max(ok):g} ms on both engines at 2 kHz "
+            best, bad = delay_answer(rows, kind)
+            L.append(f"- **Answer ({kind})**: the paper's gains tolerate {best:g} ms on both engines at 2 kHz "
                      f"(linear bound {lin[kind] * 1e3:.3g} ms)" + (f"; {bad:g} ms breaks them." if bad is not None else "."))
         L.append("")
     return L

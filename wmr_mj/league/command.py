@@ -95,27 +95,10 @@ def cmd_league(args) -> int:
         (out / "league.md").write_text("# League\n\n" + text, encoding="utf-8")
         write_figures(rows, out / "figures")
     if args.doc and not interrupted:
-        from wmr_mj.league.doc import league_markdown
+        from wmr_mj.league.doc import write_league_doc
 
-        cmd = f"wmr-mj league --doc {args.doc} --force"
-        text = league_markdown(rows, cmd)
-        doc = Path(args.doc)
-        if args.check:
-            old = doc.read_text(encoding="utf-8") if doc.is_file() else ""
-            if old != text:
-                import difflib
-
-                diff = list(difflib.unified_diff(old.splitlines(), text.splitlines(), str(doc), "fresh league",
-                                                 n=0, lineterm=""))
-                print("\n".join(diff[:40]), file=sys.stderr)
-                print(f"wmr-mj: {doc} differs from a fresh league; regenerate it with '{cmd}'", file=sys.stderr)
-                return 1
-            if not args.json:
-                print(f"{doc}: up to date")
-        else:
-            tmp = doc.with_name(f".{doc.name}.partial")
-            tmp.write_text(text, encoding="utf-8")
-            tmp.replace(doc)
+        if write_league_doc(rows, Path(args.doc), check=args.check, quiet=args.json) != 0:
+            return 1
     if args.json:
         print(json.dumps(jsonable(result), indent=2))
     elif not args.check:

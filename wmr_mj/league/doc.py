@@ -6,10 +6,12 @@ differs from a fresh league. Every verdict in the finding is computed from the n
 
 from __future__ import annotations
 
+from pathlib import Path
 
+from wmr_mj.checks.docgen import section_text
 from wmr_mj.league.table import fmt, markdown_table
 
-__all__ = ["DOC_SCENARIOS", "league_markdown", "finding"]
+__all__ = ["DOC_SCENARIOS", "league_markdown", "finding", "headline", "write_league_doc"]
 
 #: The scenarios of docs/league.md and their engines (MuJoCo only where the stressor is contact physics).
 DOC_SCENARIOS = (("paper_circle", ("analytic", "mujoco")), ("paper_ellipse", ("analytic", "mujoco")),
@@ -143,7 +145,8 @@ def league_markdown(rows: list[dict], command: str) -> str:
              "with only `[controller] kind` changed (same plant, reference, supply, design and sensors); a scenario",
              "without a pose sensor gets odometry (started at the true pose), which only the pose-aware controllers",
              "read. Laws and parameters: [controllers.md](controllers.md). Distances compare the COM S with its",
-             "reference at equal time.", "", "## Finding", "", finding(rows), "",
+             "reference at equal time.", "", "## Headline", "",
+             section_text("league-summary", command, headline(rows)), "", "## Finding", "", finding(rows), "",
              "## Maximum distance error [mm]", ""]
     groups = list(dict.fromkeys((r["scenario"], r["engine"]) for r in rows))
     lines.append("| scenario | engine | " + " | ".join(ctrls) + " |")
@@ -188,3 +191,44 @@ def league_markdown(rows: list[dict], command: str) -> str:
         desc = desc.rstrip(".") + ". " if desc else ""
         lines += [f"### {s}", "", f"{desc}Pose sensor: {sens}.", "", markdown_table(rows, s)]
     return "\n".join(lines).rstrip() + "\n"
+
+
+def headline(rows: list[dict]) -> str:
+    """The two comparisons ``README.md`` copies: the line's 5 cm offset (final distance) and the ellipse's
+    maximum distance, SQS against the pose-aware controllers and against gain-scheduled LQR, both engines."""
+    engines = [e for e in ("analytic", "mujoco") if any(r["engine"] == e for r in rows)]
+
+    def cell(scenario, ctrls, key):
+        out = []
+        for e in engines:
+            vals = [_get(rows, scenario, c, e, key) for c in ctrls]
+            out.append("-" if any(v is None for v in vals) else " / ".join(fmt(v * 1e3) for v in vals) + " mm")
+        return " | ".join(out)
+
+    return "\n".join([
+        "| | " + " | ".join("analytic engine" if e == "analytic" else "MuJoCo" for e in engines) + " |",
+        "|---|" + "---|" * len(engines),
+        "| line started 5 cm to the side: final distance, sqs / sqs_pose / kanayama (odometry) | "
+        + cell("line", ("sqs", "sqs_pose", "kanayama"), "final_dist_m") + " |",
+        "| paper_ellipse: max distance, SQS's single gain / gain-scheduled LQR | "
+        + cell("paper_ellipse", ("sqs", "lqr"), "max_dist_m") + " |"]) + "\n"
+
+
+def write_league_doc(rows: list[dict], doc: Path, check: bool, quiet: bool = False) -> int:
+    """Write ``doc`` (and README.md's copy of its headline) from the league ``rows``, or ``check`` them:
+    1 when a checked document differs from the fresh league (with a diff on stderr), else 0."""
+    import sys
+
+    from wmr_mj.checks.docgen import update_copies, update_document
+
+    cmd = f"wmr-mj league --doc {doc} --force"
+    text = league_markdown(rows, cmd)
+    docs = [update_document(doc, text, check=check, what="--doc"), *update_copies(text, doc, cmd, check=check)]
+    stale = [d for d in docs if not d.up_to_date]
+    for d in stale:
+        print(d.diff, file=sys.stderr)
+        print(f"wmr-mj: {d.path} differs from a fresh league; regenerate it with '{cmd}'", file=sys.stderr)
+    if check and not stale and not quiet:
+        for d in docs:
+            print(f"{d.path}: up to date")
+    return 1 if stale else 0

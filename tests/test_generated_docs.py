@@ -98,9 +98,9 @@ def test_readme_numbers_are_copies_of_the_documents():
     """Every generated section of README.md is, verbatim, the section of the same name in a document."""
     readme = (REPO / "README.md").read_text(encoding="utf-8")
     names = docgen.section_names(readme, "README.md")
-    assert {"validation-summary", "control-rate-summary"} <= set(names)
+    assert {"validation-summary", "control-rate-summary", "stress-summary", "league-summary"} <= set(names)
     sources = {}
-    for doc in list(DOCUMENTS) + ["docs/performance.md"]:
+    for doc in list(DOCUMENTS) + ["docs/performance.md", "docs/stress.md", "docs/league.md"]:
         text = (REPO / doc).read_text(encoding="utf-8")
         for n in docgen.section_names(text, doc):
             sources[n] = (doc, docgen.read_section(text, n, doc))

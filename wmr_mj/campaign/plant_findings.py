@@ -14,7 +14,8 @@ from scipy import integrate, optimize, stats
 
 from wmr_mj.campaign.findings import _cert_sentence, _g, factor_split
 
-__all__ = ["FINDINGS", "payload", "motor_constants", "wheel_radii", "rolling_drift", "inertial_voltage"]
+__all__ = ["FINDINGS", "payload", "motor_constants", "wheel_radii", "rolling_drift", "inertial_voltage",
+           "back_emf_voltage"]
 
 #: A supply the paper's motors are commonly run from [V] (the circle needs 47.1 V at its peak).
 SUPPLY_V = 48.0
@@ -95,43 +96,62 @@ def _km1(r: dict) -> tuple[float, float]:
             r["plant.K_T_factor_left"] / r["plant.R_a_factor_left"])
 
 
+def back_emf_voltage(campaign) -> float:
+    """``max N K_b |theta'|`` [V] along the nominal reference: the back-EMF part of the feedforward (eq. 18)."""
+    sc, s = _ref(campaign)
+    return float(sc.robot.N * sc.robot.K_b_Vs * np.abs(s.q2dot).max())
+
+
 def motor_constants(campaign, nums: dict) -> str:
+    emf = back_emf_voltage(campaign)
+    rows = [r for n in nums.values() for r in n["all"]]
     out = ["`K_m1 = N K_T / R_a` scales each column of the input matrix (eq. 24: `B_i = B E_i`); here from "
-           + _g(min(min(_km1(r)) for n in nums.values() for r in n["all"])) + " to "
-           + _g(max(max(_km1(r)) for n in nums.values() for r in n["all"])) + " times the design's."]
+           f"{min(min(_km1(r)) for r in rows):.3g} to {max(max(_km1(r)) for r in rows):.3g} times the design's. "
+           f"The feedforward's back-EMF part is up to {emf:.3g} V a side (`N K_b theta'`, eq. 18): a torque "
+           f"constant off by a factor f (K_b with it) leaves (f - 1) times that to the feedback, and unequal "
+           f"errors of the two sides turn the robot."]
     for e, n in nums.items():
         rs = n["all"]
         ok = _ok(rs)
-        cert = [max(_km1(r)) for r in rs if r["certified"]]
-        unc = [max(_km1(r)) for r in rs if r["certified"] is False]
         s = f"**{e}**: {n['outcomes']['tracked']} of {n['rows']} samples tracked within {campaign.success_threshold * 100:g} cm"
         if ok:
-            lo, hi = min(r[campaign.metric] for r in ok), max(r[campaign.metric] for r in ok)
-            asym = [abs(math.log(_km1(r)[0] / _km1(r)[1])) for r in ok]
-            mean = [0.5 * sum(_km1(r)) for r in ok]
             m = [r[campaign.metric] for r in ok]
-            ra, rm = stats.spearmanr(asym, m)[0], stats.spearmanr(mean, m)[0]
+            dkt = np.array([abs(r["plant.K_T_factor_right"] - r["plant.K_T_factor_left"]) for r in ok])
+            asym = [abs(math.log(_km1(r)[0] / _km1(r)[1])) for r in ok]
+            good = np.array([bool(r["success"]) for r in ok])
             over = sum(r["max_abs_voltage_v"] > SUPPLY_V for r in ok)
-            s += (f"; `{campaign.metric}` {_g(lo, ' m')} to {_g(hi, ' m')}, rank correlation {ra:+.2f} with the "
-                  f"mismatch of the two motors (`|ln(K_m1,R / K_m1,L)|`) and {rm:+.2f} with their mean gain. Peak "
-                  f"voltage {min(r['max_abs_voltage_v'] for r in ok):.4g} to {max(r['max_abs_voltage_v'] for r in ok):.4g} V: "
-                  f"{over} of {len(ok)} runs exceed a {SUPPLY_V:g} V supply (unlimited here, as in the paper).")
+            s += (f"; `{campaign.metric}` {min(m):.3g} to {max(m):.3g} m, rank correlation "
+                  f"{stats.spearmanr(dkt, m)[0]:+.2f} with the difference of the two torque-constant factors "
+                  f"`|f_KT,R - f_KT,L|` and {stats.spearmanr(asym, m)[0]:+.2f} with the mismatch of the input gains "
+                  f"`|ln(K_m1,R / K_m1,L)|`")
+            if good.any() and (~good).any():
+                s += (f"; the samples that tracked had `|f_KT,R - f_KT,L|` up to {dkt[good].max():.3g}, those that "
+                      f"failed from {dkt[~good].min():.3g}")
+            s += (f". Peak voltage {min(r['max_abs_voltage_v'] for r in ok):.4g} to "
+                  f"{max(r['max_abs_voltage_v'] for r in ok):.4g} V: {over} of {len(ok)} runs exceed a "
+                  f"{SUPPLY_V:g} V supply (unlimited here, as in the paper).")
         else:
             s += "."
-        if unc:
-            s += (f" The nominal certificate fails on {len(unc)} samples: their larger `K_m1` factor is "
-                  f"{min(unc):.3g} to {max(unc):.3g}, against {_g(min(cert) if cert else None)} to "
-                  f"{_g(max(cert) if cert else None)} where it holds")
-            s += (f" (separated: the certificate holds up to a larger-motor gain between {max(cert):.3g} and "
-                  f"{min(unc):.3g} times the design's)." if cert and min(unc) > max(cert) else ".")
+        eig = [(r, r["cert_max_eig"]) for r in rs if r["cert_max_eig"] == r["cert_max_eig"]]
+        unc = [r for r in rs if r["certified"] is False]
+        if unc and len(eig) > 2:
+            side = max((0, 1), key=lambda i: abs(stats.spearmanr([_km1(r)[i] for r, _ in eig], [v for _, v in eig])[0]))
+            rho = stats.spearmanr([_km1(r)[side] for r, _ in eig], [v for _, v in eig])[0]
+            cert = [_km1(r)[side] for r in rs if r["certified"]]
+            bad = [_km1(r)[side] for r in unc]
+            name = ("right", "left")[side]
+            s += (f" The nominal certificate fails on {len(unc)} samples; its value follows the {name} motor's input "
+                  f"gain most (rank correlation {rho:+.2f}): that `K_m1` factor is {min(bad):.3g} to {max(bad):.3g} "
+                  f"where it fails, {_g(min(cert) if cert else None)} to {_g(max(cert) if cert else None)} where it "
+                  f"holds.")
         out.append(s + " " + _cert_sentence(n))
     tail = []
     if any(n["cert"]["uncertified_tracked"] for n in nums.values()):
         tail.append("Where a sample the certificate rejects tracked, the certificate (sufficient, not necessary) "
                     "is conservative.")
     if any(n["cert"]["certified_failed"] for n in nums.values()):
-        tail.append("Where a certified sample failed, the error is the feedforward's mismatch with the plant, "
-                    "which the stability certificate does not bound.")
+        tail.append("Where a certified sample failed, the error is the feedforward's mismatch with the plant (a "
+                    "forcing term), which a stability certificate does not bound.")
     return " ".join(out + tail)
 
 

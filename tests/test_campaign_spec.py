@@ -142,6 +142,8 @@ BAD = [
     ("scale of a per-side radius", BASE + '[factors."plant.wheel_radius_left_m"]\nscale = [0.98, 1.02]\n', "factors.plant.wheel_radius_left_m.scale: plant.wheel_radius_left_m has no number"),
     ("a plant sample that fails validation", BASE.replace('"simulation.duration_s" = 1.0', '"simulation.duration_s" = 1.0\n"plant.robot.r_m" = 0.1')
      + '[factors."plant.scale.r_m"]\nuniform = [0.98, 1.02]\n', "plant.scale.r_m: also set in [plant.robot]"),
+    ("a plant sample the analytic engine cannot run", BASE.replace('"simulation.duration_s" = 1.0', '"simulation.duration_s" = 1.0\n"model.variant" = "paper_as_printed"')
+     + '[factors."plant.payload_kg"]\nuniform = [1.0, 10.0]\n', "is not a valid scenario: model.variant: the analytic plant with [plant]"),
 ]
 
 

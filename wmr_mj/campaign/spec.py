@@ -42,6 +42,7 @@ import tomli_w
 from wmr_mj.campaign.keys import flatten, key_info, unflatten, value_at
 from wmr_mj.campaign.sampling import METHODS, Factor, design_points, parse_factor
 from wmr_mj.engines import ENGINES
+from wmr_mj.engines.analytic_stressed import check_analytic_scenario
 from wmr_mj.engines.metrics import METRIC_KEYS
 from wmr_mj.errors import ConfigError
 from wmr_mj.scenario import Scenario
@@ -315,7 +316,9 @@ def _validate_samples(camp: Campaign) -> None:
     """Validate every sample's scenario before anything runs (a failure names the sample and the key)."""
     for i, pt in enumerate(camp.points):
         try:
-            camp.sample_scenario(i)
+            sc = camp.sample_scenario(i)
+            if "analytic" in camp.engines:  # what the reduced model cannot express (as --engine analytic)
+                check_analytic_scenario(sc)
         except ConfigError as e:
             vals = ", ".join(f"{k} = {v!r}" for k, v in pt.items())
             raise ConfigError(f"factors: sample {i} ({vals}) is not a valid scenario: {e}") from None

@@ -32,22 +32,29 @@ from wmr_mj.engines.base import DIVERGED_RATE_RAD_S, Progress
 from wmr_mj.engines.setup import ClosedLoopSetup
 from wmr_mj.errors import ConfigError
 from wmr_mj.model.plant_model import PlantModel
+from wmr_mj.model.plant_params import PlantParams
 from wmr_mj.model.reduced_model import ReducedModel
+from wmr_mj.scenario.terrain_section import gravity_vector
 
-__all__ = ["check_analytic", "analytic_plant_model", "needs_stressed_loop", "run_stressed", "etd_coefficients"]
+__all__ = ["check_analytic", "check_analytic_scenario", "analytic_plant_model", "needs_stressed_loop", "run_stressed", "etd_coefficients"]
 
 
 def check_analytic(setup: ClosedLoopSetup) -> None:
     """Refuse what the reduced model cannot express, naming the key (one-line :class:`ConfigError`)."""
-    t = setup.scenario.terrain
+    check_analytic_scenario(setup.scenario)
+
+
+def check_analytic_scenario(scenario) -> None:
+    """:func:`check_analytic` from the scenario alone (a campaign checks every sample before it runs)."""
+    t = scenario.terrain
     if t.get("rough") is not None:
         raise ConfigError("terrain.rough: the reduced model has flat ground; use --engine mujoco")
     if t.get("patches"):
         raise ConfigError("terrain.patches: the reduced model rolls without slip on any friction; use --engine mujoco")
-    pl = setup.plant
-    g = setup.gravity_mps2
-    if setup.scenario.model_variant != "corrected" and (not pl.mechanically_nominal or pl.electrical
-                                                        or pl.robot != setup.params or g[0] or g[1]):
+    pl = scenario.plant_params if scenario.plant_params is not None else PlantParams.of(scenario.robot)
+    g = gravity_vector(t)
+    if scenario.model_variant != "corrected" and (not pl.mechanically_nominal or pl.electrical
+                                                  or pl.robot != scenario.robot or g[0] or g[1]):
         raise ConfigError("model.variant: the analytic plant with [plant], [motor] or slope differences is the "
                           "corrected model; use model.variant = 'corrected' (or --engine mujoco)")
 

@@ -109,3 +109,18 @@ def test_readme_peak_voltage_of_the_ellipse_is_the_reports():
     v = DATA["scenarios"]["paper_ellipse"]["closed_loop"]["analytic"]["max_abs_voltage_v"]
     (claimed,) = re.findall(r"needs (\d+) V: unlimited supply", readme)
     assert int(claimed) == round(v)
+
+
+def test_committed_report_shows_the_papers_kind_of_figures():
+    """``--figures`` draws, per paper scenario, the XY path, the errors over time and the voltages of both
+    engines (the paper's figures) beside the divergence plots; the committed report links each, and each
+    file is a PNG image of real size."""
+    from wmr_mj.checks.compare import FIGURE_NAMES as DIVERGENCE
+    from wmr_mj.recording.figures import FIGURE_NAMES as TRACKING
+
+    text = (REPO / "docs" / "validation.md").read_text(encoding="utf-8")
+    for n in ("paper_circle", "paper_ellipse"):
+        for f in (*TRACKING, *DIVERGENCE):
+            assert f"](figures/{n}/{f})" in text, f
+            data = (REPO / "docs" / "figures" / n / f).read_bytes()
+            assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, f

@@ -12,12 +12,11 @@ import types
 from dataclasses import dataclass
 from typing import Any, Union, get_args, get_origin
 
-import annotated_types as at
 from pydantic import BaseModel
 
 from wmr_mj.errors import ConfigError
 from wmr_mj.scenario import Scenario
-from wmr_mj.scenario.messages import _bounds_of, _constraints
+from wmr_mj.scenario.messages import _bounds_of, _constraints, interval_of
 from wmr_mj.scenario.sections import SECTION_MODELS, SHAPE_MODELS, ScenarioFile
 from wmr_mj.scenario.types import MAX_MAGNITUDE
 
@@ -135,19 +134,7 @@ def key_info(key: str, shape: str = "circle") -> KeyInfo:
     return KeyInfo(key, kind, lo, hi, lo_open, hi_open)
 
 
-def _interval(found: list) -> tuple:
-    lo = hi = None
-    lo_open = hi_open = False
-    for m in found:
-        if isinstance(m, at.Gt):
-            lo, lo_open = m.gt, True
-        elif isinstance(m, at.Ge):
-            lo, lo_open = m.ge, False
-        elif isinstance(m, at.Lt):
-            hi, hi_open = m.lt, True
-        elif isinstance(m, at.Le):
-            hi, hi_open = m.le, False
-    return lo, hi, lo_open, hi_open
+_interval = interval_of
 
 
 def value_at(scenario: Scenario, key: str):

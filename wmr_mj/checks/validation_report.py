@@ -121,12 +121,15 @@ def generate_report(out_path: Path, figures_dir: Path | None = None, progress=No
     figs = []
     if results is not None:
         from wmr_mj.checks.compare import write_figures
+        from wmr_mj.recording.figures import write_tracking_figures
 
         figures_dir.mkdir(parents=True, exist_ok=True)
         for n, r in results.items():
             d = figures_dir / n
             d.mkdir(exist_ok=True)
             figs.extend(write_figures(r, d))
+            # the paper's kind of figures (XY path, errors over time, voltages) of the 50 s run, both engines
+            figs.extend(str(f) for f in write_tracking_figures(r["_series"]["closed_loop"], d, n))
     fig_names = _figure_links(out_path, figures_dir) if figures_dir is not None else []
     text = render_report(data, out_path, figures_dir, fig_names)
     docs = [update_document(out_path, text, check=check),
@@ -163,9 +166,11 @@ def _figure_links(out_path: Path, figures_dir: Path) -> list[tuple[str, str]]:
     import os
 
     from wmr_mj.checks.compare import FIGURE_NAMES
+    from wmr_mj.recording.figures import FIGURE_NAMES as TRACKING_FIGURE_NAMES
 
     base = Path(os.path.relpath(Path(figures_dir).resolve(), Path(out_path).resolve().parent))
-    return [(f"{n}: {Path(f).stem}", (base / n / f).as_posix()) for n in SCENARIOS for f in FIGURE_NAMES]
+    return [(f"{n}: {Path(f).stem}", (base / n / f).as_posix()) for n in SCENARIOS
+            for f in (*TRACKING_FIGURE_NAMES, *FIGURE_NAMES)]
 
 
 def add_arguments(p) -> None:

@@ -52,15 +52,23 @@ def recording_diff(a: Recording, b: Recording) -> dict:
 
 
 def cmd_inspect_against(args) -> int:
-    """Print the comparison of ``args.file`` against ``args.against`` (text or ``--json``)."""
-    a, b = read_recording(args.file), read_recording(args.against)
+    """Print the comparison of ``args.file`` against ``args.against`` (text or ``--json``).
+
+    A recording that does not read is an error labelled ``--against``; recordings with no engine in
+    common are an error too (exit 2), not an empty comparison."""
+    from wmr_mj.errors import ConfigError
+
+    a = read_recording(args.file)
+    try:
+        b = read_recording(args.against)
+    except ConfigError as e:
+        raise e.relabelled("--against") from None
     res = recording_diff(a, b)
+    if not res["pairs"]:
+        raise ConfigError(f"no engine of {b.path} ({', '.join(b.series) or 'none'}) matches one of {a.path} "
+                          f"({', '.join(a.series) or 'none'})", key="--against")
     if getattr(args, "json", False):
         print(json.dumps(res, indent=2))
-        return 0
-    if not res["pairs"]:
-        print(f"no engine of {a.path} matches one of {b.path}: A has {', '.join(a.series) or 'none'}, "
-              f"B has {', '.join(b.series) or 'none'}")
         return 0
     keys = ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m", "rms_dist_m", "final_dist_m", "max_abs_voltage_v",
             "max_abs_wheel_rate_rad_s", "sim_time_s")
@@ -74,7 +82,7 @@ def cmd_inspect_against(args) -> int:
         d = p["diff"]
         print(f"series compared on {d['common_samples']} samples of A"
               + (f", {d['common_span_s'][0]:.3f} .. {d['common_span_s'][1]:.3f} s" if d["common_span_s"] else ""))
-        for _, name in _SERIES:
-            if name in d:
-                print(f"  {name:32s} {d[name]:14.6g}")
+        for k, v in d.items():
+            if k.startswith("max_abs_diff_"):
+                print(f"  {k:32s} {v:14.6g}")
     return 0

@@ -82,9 +82,15 @@ def _bounds_of(model: type[BaseModel] | None, loc: tuple) -> tuple[Any, Any, boo
             if get_origin(ann) is not list:
                 return None
             ann, found = _constraints(get_args(ann)[0])
+    return interval_of(found)
+
+
+def interval_of(found: list) -> tuple[Any, Any, bool, bool]:
+    """``(lo, hi, lo_open, hi_open)`` of the ``annotated_types`` bounds in ``found`` (``None``: unbounded);
+    the innermost type's bounds come first, the key's own last: the last one wins."""
     lo = hi = None
     lo_open = hi_open = False
-    for m in found:  # the innermost type's bounds come first, the key's own last: the last one wins
+    for m in found:
         if isinstance(m, at.Gt):
             lo, lo_open = m.gt, True
         elif isinstance(m, at.Ge):

@@ -46,6 +46,25 @@ def bias_monomials(w_r: float, w_l: float) -> tuple:
     return (1.0, w_r, w_l, rr, rl, ll, rr * w_r, rr * w_l, w_r * ll, ll * w_l)
 
 
+def integrate_and_saturate(ir: float, il: float, er: float, el: float, vr: float, vl: float, vmax: float | None,
+                           T: float) -> tuple[float, float, float, float]:
+    """One tick of a wheel-rate integrator with anti-windup: ``(ir, il, vr, vl)`` after it.
+
+    Each integrator ``i += T e`` (errors ``e`` [rad/s], period ``T`` [s]) waits while its voltage is
+    saturated in the direction the error pushes it (conditional integration); the voltages are then
+    clamped to ``[-vmax, vmax]`` [V] (no limit when ``vmax`` is ``None``).
+    """
+    if vmax is None:
+        return ir + T * er, il + T * el, vr, vl
+    if not ((vr >= vmax and er > 0) or (vr <= -vmax and er < 0)):
+        ir += T * er
+    if not ((vl >= vmax and el > 0) or (vl <= -vmax and el < 0)):
+        il += T * el
+    vr = vmax if vr > vmax else (-vmax if vr < -vmax else vr)
+    vl = vmax if vl > vmax else (-vmax if vl < -vmax else vl)
+    return ir, il, vr, vl
+
+
 @dataclass(frozen=True, eq=False)
 class ControllerContext:
     """Everything a controller may know before the run, as plain arrays (wheel order right, left).

@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from .interface import Controller, ControllerContext, Measurement, bias_monomials
+from .interface import Controller, ControllerContext, Measurement, bias_monomials, integrate_and_saturate
 from .odometry import PoseEstimator
 
 __all__ = ["KanayamaController", "kanayama_twist", "posture_error", "outer_loop_matrix", "KANAYAMA_DEFAULTS"]
@@ -177,17 +177,7 @@ class KanayamaController(Controller):
         ar, al = self._dcr / T, self._dcl / T  # acceleration of the correction
         vr = ref[5] + m00 * ar + m01 * al + bias_r + kw * er + ki * self._ir
         vl = ref[6] + m10 * ar + m11 * al + bias_l + kw * el + ki * self._il
-        if vmax is not None:
-            # conditional integration: the integrator waits while the voltage is saturated its way
-            if not ((vr >= vmax and er > 0) or (vr <= -vmax and er < 0)):
-                self._ir += T * er
-            if not ((vl >= vmax and el > 0) or (vl <= -vmax and el < 0)):
-                self._il += T * el
-            vr = vmax if vr > vmax else (-vmax if vr < -vmax else vr)
-            vl = vmax if vl > vmax else (-vmax if vl < -vmax else vl)
-        else:
-            self._ir += T * er
-            self._il += T * el
+        self._ir, self._il, vr, vl = integrate_and_saturate(self._ir, self._il, er, el, vr, vl, vmax, T)
         return vr, vl
 
     @property

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from .interface import Controller, ControllerContext, Measurement
+from .interface import Controller, ControllerContext, Measurement, integrate_and_saturate
 from .sampled import sampled_spectral_radius
 
 __all__ = ["WheelPID", "PID_DEFAULTS"]
@@ -92,17 +92,7 @@ class WheelPID(Controller):
             vr -= kd * (fr - self._fr) / T
             vl -= kd * (fl - self._fl) / T
             self._fr, self._fl = fr, fl
-        vmax = self._vmax
-        if vmax is not None:
-            if not ((vr >= vmax and er > 0) or (vr <= -vmax and er < 0)):
-                self._ir += T * er
-            if not ((vl >= vmax and el > 0) or (vl <= -vmax and el < 0)):
-                self._il += T * el
-            vr = vmax if vr > vmax else (-vmax if vr < -vmax else vr)
-            vl = vmax if vl > vmax else (-vmax if vl < -vmax else vl)
-        else:
-            self._ir += T * er
-            self._il += T * el
+        self._ir, self._il, vr, vl = integrate_and_saturate(self._ir, self._il, er, el, vr, vl, self._vmax, T)
         return vr, vl
 
     @property

@@ -9,6 +9,9 @@ The Python API (``import wmr_mj as wm``)::
     r = wm.run(sc, engine="both")           # metrics and time series of both engines
     r.metrics["mujoco"]["max_dist_m"], r.paper["max_dist_m"]
     df = r.series["mujoco"].to_pandas()     # one row per control tick
+    s = wm.sweep("offsets_circle")          # a robustness campaign: s.to_pandas() has a row per sample
+    lg = wm.league("paper_circle", ["sqs", "lqr"])   # controllers side by side: lg.to_pandas()
+    wm.controllers()["lqr"].params          # the shipped controllers and their parameters
 
 Every public name is in ``__all__``; everything else (the subpackages ``wmr_mj.model``, ``wmr_mj.engines``,
 ...) is internal and may move. Importing the package is light: numpy, MuJoCo and the recording libraries
@@ -28,8 +31,9 @@ from wmr_mj.errors import ConfigError, WmrWarning
 
 __version__ = "0.1.0"
 
-__all__ = ["load_scenario", "design", "run", "compare", "read_recording", "Scenario", "Design", "Run", "Series",
-           "Recording", "Comparison", "ConfigError", "WmrWarning", "Interrupted", "__version__"]
+__all__ = ["load_scenario", "design", "run", "compare", "read_recording", "sweep", "league", "controllers", "Scenario",
+           "Design", "Run", "Series", "Recording", "Comparison", "Sweep", "League", "ControllerInfo", "ConfigError",
+           "WmrWarning", "Interrupted", "__version__"]
 
 #: Public name -> module it lives in (imported on first use).
 _LAZY = {
@@ -37,6 +41,9 @@ _LAZY = {
     "compare": "wmr_mj.api.comparisons", "read_recording": "wmr_mj.api.recordings", "Design": "wmr_mj.api.designs",
     "Run": "wmr_mj.api.runs", "Series": "wmr_mj.api.series", "Recording": "wmr_mj.api.recordings",
     "Comparison": "wmr_mj.api.comparisons", "Interrupted": "wmr_mj.api.runs", "Scenario": "wmr_mj.scenario.loading",
+    "sweep": "wmr_mj.api.sweeps", "Sweep": "wmr_mj.api.sweeps", "league": "wmr_mj.api.leagues",
+    "League": "wmr_mj.api.leagues", "controllers": "wmr_mj.api.controller_catalog",
+    "ControllerInfo": "wmr_mj.api.controller_catalog",
 }
 
 

@@ -36,19 +36,22 @@ METRIC_ROWS = (("max |x error| [m]", "max_abs_ex_m"), ("max |y error| [m]", "max
 
 
 class Interrupted(KeyboardInterrupt):
-    """A run stopped by Ctrl-C (or, on the command line, SIGTERM/SIGHUP) after its engines started.
+    """A run, a sweep or a league stopped by Ctrl-C (or, on the command line, SIGTERM/SIGHUP) after it started.
 
-    Everything of what ran was written first (metrics, recordings) when ``out`` was given.
+    Everything of what ran was written first (metrics, recordings, finished rows) when ``out`` was given.
 
     Attributes
     ----------
-    run : Run
-        The partial run (``run.completed`` is false).
+    result : Run, Sweep or League
+        The partial result (``result.completed`` or ``result.complete`` is false).
+    run : Run, Sweep or League
+        The same object (the name from when only runs could be interrupted).
     """
 
-    def __init__(self, run: "Run"):
-        super().__init__("run interrupted")
-        self.run = run
+    def __init__(self, result):
+        super().__init__(f"{type(result).__name__.lower()} interrupted")
+        self.result = result
+        self.run = result
 
 
 @dataclass
@@ -234,7 +237,7 @@ def _write(run_: Run, folder: OutputFolder, formats: tuple[str, ...], rate: floa
 def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoco", "both"] = "analytic",
         out: str | Path | OutputFolder | None = None, record: bool | str | Iterable[str] = False, *,
         log_rate_hz: float | None = None, if_exists: Literal["error", "replace", "new"] = "error",
-        progress: bool = False) -> Run:
+        progress: bool = False, controller: str | type | None = None) -> Run:
     """Run ``scenario`` closed loop and return its metrics and time series.
 
     Parameters
@@ -256,6 +259,11 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
         one fails before writing its metrics), or write to ``out-2``, ``out-3``, ...
     progress : bool
         Draw a progress bar on stderr.
+    controller : str or type, optional
+        Another controller than the scenario's ``[controller] kind``: a kind (``"lqr"``, ``"pkg.mod:Class"``,
+        :func:`~wmr_mj.api.controller_catalog.controllers` lists the shipped ones), or a class implementing
+        :class:`controllers.Controller` (e.g. defined in a notebook). A class gets the scenario's
+        ``[controller.params]`` as keyword arguments (set them with ``overrides={"controller.params.NAME": v}``).
 
     Returns
     -------
@@ -284,6 +292,13 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
     (2.0, {})
     """
     sc = as_scenario(scenario)
+    kind = None
+    if isinstance(controller, str):
+        sc = sc.with_overrides(controller={"kind": controller})
+    elif controller is not None:
+        from wmr_mj.engines.controller_factory import controller_class
+
+        kind = controller_class(controller, sc)  # a class: checked here, before anything runs
     engines = _engine_list(engine)
     formats = _formats(record)
     folder = None
@@ -302,7 +317,7 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
         get_engine("mujoco")  # fail early, before any work, if MuJoCo cannot be loaded
     from wmr_mj.engines.setup import build_closed_loop
 
-    setup = build_closed_loop(sc, emit_warnings=False)
+    setup = build_closed_loop(sc, emit_warnings=False, kind=kind)
     msgs = list(setup.warnings) + design_warnings(sc, setup.report)
     if formats:
         msgs += rate_notes

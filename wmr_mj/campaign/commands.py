@@ -36,11 +36,8 @@ def add_parsers(sub, func) -> None:
 
 
 def run_command(args) -> int:
-    """Run the command ``args.campaign_command``."""
-    if args.campaign_command == "sweep":
-        from wmr_mj.campaign.sweep import cmd_sweep
-
-        return cmd_sweep(args)
+    """Run the command ``args.campaign_command`` (``sweep-report`` or ``view``; ``sweep`` is the CLI's, over
+    :func:`wmr_mj.sweep`)."""
     if args.campaign_command == "sweep-report":
         from wmr_mj.campaign.report import cmd_sweep_report
 

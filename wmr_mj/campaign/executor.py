@@ -117,6 +117,7 @@ class DaskRunner:
     def __init__(self, address: str | None, workers: int, wait_s: float = 60.0):
         self.address, self.workers, self.wait_s = address, workers, wait_s
         self.cluster = self.client = None
+        self._config = None
         self.info: dict = {}
 
     def __enter__(self) -> "DaskRunner":
@@ -128,8 +129,9 @@ class DaskRunner:
                               "--workers 0 runs the campaign in this process") from None
 
         if self.address is None:
-            dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
-                             "distributed.worker.daemon": False})
+            # for the cluster's lifetime only (restored in close): dask's configuration is global
+            self._config = dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
+                                            "distributed.worker.daemon": False})
             self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                         dashboard_address=None, silence_logs=logging.CRITICAL)
             self.client = Client(self.cluster)
@@ -224,6 +226,9 @@ class DaskRunner:
                 except Exception:  # noqa: BLE001 - closing after an error must not hide it
                     pass
         self.client = self.cluster = None
+        if self._config is not None:
+            self._config.__exit__(None, None, None)
+            self._config = None
 
     def __exit__(self, *exc) -> None:
         self.close()

@@ -1,33 +1,31 @@
-"""``wmr-mj sweep CAMPAIGN [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume] [--json]``.
+"""Running a campaign into its folder (:func:`run_sweep`; ``wmr_mj.sweep`` and ``wmr-mj sweep`` are built on it).
 
 Validates the campaign and every sample, claims ``DIR``, designs the controller once on the nominal
 robot, runs every sample on every engine of the campaign (serially, on the embedded LocalCluster or
 on ``--scheduler``), appends the rows of each finished batch to ``DIR/results.parquet``, keeps
 ``DIR/summary.json`` current and, when every sample is done, writes the report
-(:mod:`wmr_mj.campaign.report`). Ctrl-C or SIGTERM stop it with everything finished kept (exit 130);
-``--resume`` continues a stopped campaign without running a finished sample again.
+(:mod:`wmr_mj.campaign.report`). Ctrl-C or SIGTERM stop it with everything finished kept;
+``resume`` continues a stopped campaign without running a finished sample again.
 """
 
 from __future__ import annotations
 
-import json
 import os
 import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
 from wmr_mj.campaign.executor import DaskRunner, make_batches, run_serial
 from wmr_mj.campaign.plan import CampaignPlan, is_controller_key
-from wmr_mj.campaign.spec import Campaign, load_campaign
+from wmr_mj.campaign.spec import Campaign
 from wmr_mj.campaign.store import ResultStore, open_store, read_results, success_of
 from wmr_mj.campaign.worker import Item
 from wmr_mj.errors import ConfigError
-from wmr_mj.output import jsonable, progress_enabled, write_json_atomic
+from wmr_mj.output import write_json_atomic
 
-__all__ = ["cmd_sweep", "run_sweep", "SweepProgress", "summary_of"]
-
-EXIT_INTERRUPTED = 130
+__all__ = ["run_sweep", "SweepProgress", "summary_of"]
 
 
 class SweepProgress:
@@ -108,12 +106,12 @@ def run_sweep(campaign: Campaign, out: Path, workers: int, scheduler: str | None
             write_json_atomic(out / "summary.json", summary_of(out, campaign, time.perf_counter() - t_run, steps_now,
                                                                {"interrupted": False, **mode, **info}))
 
-    prev = signal.getsignal(signal.SIGTERM)
-
     def on_term(signum, frame):  # SIGTERM stops like Ctrl-C: finished batches are on disk already
         raise KeyboardInterrupt
 
-    signal.signal(signal.SIGTERM, on_term)
+    # only for this call, only from the main thread, and only when nobody handles SIGTERM already (the CLI does)
+    own_term = threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+    prev = signal.signal(signal.SIGTERM, on_term) if own_term else None
     try:
         if items and mode["mode"] == "serial":
             consume(run_serial(plan, make_batches(campaign, items, 1)))
@@ -127,41 +125,9 @@ def run_sweep(campaign: Campaign, out: Path, workers: int, scheduler: str | None
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        signal.signal(signal.SIGTERM, prev)
+        if own_term:
+            signal.signal(signal.SIGTERM, prev)
     elapsed = time.perf_counter() - t_run
     summary = summary_of(out, campaign, elapsed, steps_now, {"interrupted": interrupted, **mode, **info})
     write_json_atomic(out / "summary.json", summary)
     return summary, interrupted
-
-
-def cmd_sweep(args) -> int:
-    """The ``wmr-mj sweep`` command."""
-    campaign = load_campaign(args.campaign)
-    if args.workers is not None and args.workers < 0:
-        raise ConfigError(f"--workers: must be 0 (in this process) or a number of worker processes, got {args.workers}")
-    if args.scheduler is not None and args.workers not in (None,):
-        raise ConfigError("--workers: not with --scheduler (the cluster has its own workers)")
-    if args.scheduler is not None and "://" not in args.scheduler:
-        raise ConfigError(f"--scheduler: must be an address like tcp://HOST:PORT, got {args.scheduler!r}")
-    workers = (os.cpu_count() or 1) if args.workers is None else args.workers
-    out = Path(args.out) if args.out else Path("runs") / f"campaign-{campaign.name}-{time.strftime('%Y%m%d-%H%M%S')}"
-    summary, interrupted = run_sweep(campaign, out, workers, args.scheduler, args.resume, progress_enabled(args))
-    if summary["complete"] and not interrupted and not getattr(args, "no_report", False):
-        from wmr_mj.campaign.report import write_report
-
-        summary["report"] = str(write_report(out, quiet=args.json))
-    if args.json:
-        keys = ("out", "samples", "rows", "ok", "diverged", "error", "elapsed_s", "robot_steps", "robot_steps_per_s")
-        print(json.dumps(jsonable({**{k: summary[k] for k in keys}, "interrupted": interrupted,
-                                   "complete": summary["complete"], "mode": summary["mode"]})))
-    else:
-        print(f"{campaign.name}: {summary['rows']}/{summary['rows_expected']} rows ({summary['ok']} ok, "
-              f"{summary['diverged']} diverged, {summary['error']} error) in {out}; "
-              f"{summary['robot_steps_per_s']:.0f} robot-steps/s over {summary['elapsed_s']:.1f} s")
-        if "report" in summary:
-            print(f"  report: {summary['report']}")
-    if interrupted:
-        print(f"wmr-mj: interrupted; finished rows are in {out / 'results.parquet'}; continue with "
-              f"'wmr-mj sweep {args.campaign} --out {out} --resume'", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    return 0

@@ -30,7 +30,7 @@ from wmr_mj.model.references import ReferenceSamples
 from wmr_mj.scenario import Scenario
 from wmr_mj.scenario.controller_section import kind_form
 
-__all__ = ["build_context", "make_controller", "controller_class", "bias_polynomial", "pose_timing"]
+__all__ = ["build_context", "make_controller", "controller_class", "kind_label", "bias_polynomial", "pose_timing"]
 
 
 def bias_polynomial(model: ReducedModel) -> np.ndarray:
@@ -119,8 +119,22 @@ def _load_module_class(spec: str) -> type:
     return getattr(module, cls_name)
 
 
-def controller_class(kind: str, scenario: Scenario) -> type:
-    """The class of ``kind``: shipped, ``module.path:ClassName`` or ``file:path.py:ClassName``."""
+def kind_label(kind) -> str:
+    """``kind`` as text: itself, or ``"module:QualName"`` of a class given as an object."""
+    return kind if isinstance(kind, str) else f"{getattr(kind, '__module__', '?')}:{getattr(kind, '__qualname__', kind)}"
+
+
+def controller_class(kind, scenario: Scenario) -> type:
+    """The class of ``kind``: shipped, ``module.path:ClassName``, ``file:path.py:ClassName``, or a class itself
+    (a controller class handed over from Python, e.g. defined in a notebook)."""
+    if not isinstance(kind, str):
+        if not inspect.isclass(kind):
+            raise ConfigError(f"controller: must be a controller kind or a class, got {type(kind).__name__}")
+        for name in ("voltage", "reset"):
+            if not callable(getattr(kind, name, None)):
+                raise ConfigError(f"controller: {kind_label(kind)} does not meet the controller interface: it has "
+                                  f"no {name}() method (derive from controllers.Controller)")
+        return kind
     try:
         form = kind_form(kind)
     except ValueError as e:
@@ -137,12 +151,14 @@ def controller_class(kind: str, scenario: Scenario) -> type:
     return cls
 
 
-def make_controller(scenario: Scenario, context: ControllerContext, kind: str | None = None) -> Controller:
-    """The controller ``kind`` (default ``[controller] kind``) built on ``context`` with its parameters."""
+def make_controller(scenario: Scenario, context: ControllerContext, kind: str | type | None = None) -> Controller:
+    """The controller ``kind`` (default ``[controller] kind``; a kind or a class) built on ``context`` with its
+    parameters (``[controller.<kind>]`` of a shipped one, else ``[controller.params]``)."""
     kind = scenario.controller.get("kind", "sqs") if kind is None else kind
     cls = controller_class(kind, scenario)
-    shipped = kind in SHIPPED
+    shipped = isinstance(kind, str) and kind in SHIPPED
     key = f"controller.{kind}" if shipped else "controller.params"
+    kind = kind_label(kind)
     params = dict(scenario.controller.get(kind) or {}) if shipped else dict(scenario.controller.get("params") or {})
     if getattr(cls, "needs_pose", False) and context.pose_source == "none":
         raise ConfigError(f"controller.kind: {kind!r} needs a pose estimate; set [sensors] pose = 'odometry' or "

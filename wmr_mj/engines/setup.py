@@ -17,7 +17,7 @@ import numpy as np
 from controllers import Controller, ControllerContext, TrackingController, linearised_feedforward
 
 from wmr_mj.design import DesignReport, build_reference, design_for
-from wmr_mj.engines.controller_factory import build_context, make_controller
+from wmr_mj.engines.controller_factory import build_context, kind_label, make_controller
 from wmr_mj.model.kinematics import wrap_angle
 from wmr_mj.model.params import RobotParams
 from wmr_mj.model.plant_params import PlantParams
@@ -167,9 +167,9 @@ def feedforward_voltages(model: ReducedModel, kind: str, ticks: ReferenceSamples
     return model.inverse_dynamics(ticks.q2dot, ticks.q2ddot)
 
 
-def build_closed_loop(scenario: Scenario, emit_warnings: bool = True, kind: str | None = None) -> ClosedLoopSetup:
+def build_closed_loop(scenario: Scenario, emit_warnings: bool = True, kind: str | type | None = None) -> ClosedLoopSetup:
     """Precompute the reference, the design and the controller of ``scenario`` (``kind``: another controller
-    than ``[controller] kind``, e.g. for the league)."""
+    than ``[controller] kind``, e.g. for the league, or a controller class)."""
     sim = scenario.simulation
     Tc, T = sim["control_period_s"], sim["duration_s"]
     n = int(math.floor(T / Tc + 1e-9))
@@ -198,4 +198,4 @@ def build_closed_loop(scenario: Scenario, emit_warnings: bool = True, kind: str 
     return ClosedLoopSetup(scenario=scenario, model=model, reference=reference, ticks=ticks, control_period_s=Tc,
                            controller=controller, report=report, initial_pose=pose0, initial_q2=ticks.q2[0].copy(),
                            initial_q2dot=ticks.q2dot[0].copy(), heading_check=hc, warnings=msgs, context=context,
-                           controller_kind=kind)
+                           controller_kind=kind_label(kind))

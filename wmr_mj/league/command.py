@@ -1,4 +1,5 @@
-"""``wmr-mj league SCENARIO... [--controllers a,b] [--engine analytic|mujoco|both] [--out DIR] [--json]``.
+"""The parser of ``wmr-mj league SCENARIO... [--controllers a,b] [--engine analytic|mujoco|both] [--out DIR] [--json]``
+(the command itself is :mod:`wmr_mj.cli.campaigns`, over ``wmr_mj.league``).
 
 Every controller on every scenario and engine; writes ``DIR/league.json`` (``{"results": [...]}``),
 ``DIR/league.md`` (a table per scenario), ``DIR/figures/<metric>.png`` and each run's ``metrics.json`` and
@@ -9,20 +10,12 @@ recordings under ``DIR/runs/<scenario>/<controller>/``. ``--doc FILE`` runs the 
 
 from __future__ import annotations
 
-import json
-import sys
-from pathlib import Path
 
-from wmr_mj.errors import ConfigError
-from wmr_mj.output import jsonable, prepare_out_dir, progress_enabled, write_json_atomic
-
-__all__ = ["add_league_parser", "cmd_league"]
-
-EXIT_INTERRUPTED = 130
+__all__ = ["add_league_parser"]
 
 
-def add_league_parser(sub, add_set) -> None:
-    """The ``league`` subcommand on the CLI's subparsers (``add_set`` adds ``--set``)."""
+def add_league_parser(sub, add_set, func) -> None:
+    """The ``league`` subcommand on the CLI's subparsers (``add_set`` adds ``--set``; ``func(args)`` runs it)."""
     p = sub.add_parser("league", help="every controller on every scenario and engine: tables, figures, recordings")
     p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="scenario .toml files or packaged names "
                    "(default with --doc: the scenarios of docs/league.md)")
@@ -36,94 +29,4 @@ def add_league_parser(sub, add_set) -> None:
     p.add_argument("--doc", metavar="FILE", help="run the league of docs/league.md and write FILE")
     p.add_argument("--check", action="store_true", help="with --doc: exit 1 when FILE differs from a fresh league")
     add_set(p)
-    p.set_defaults(func=cmd_league)
-
-
-def _controllers(text: str | None) -> list[str]:
-    from wmr_mj.league.runner import LEAGUE_CONTROLLERS
-    from wmr_mj.scenario.controller_section import kind_form
-
-    if text is None:
-        return list(LEAGUE_CONTROLLERS)
-    kinds = [k.strip() for k in text.split(",") if k.strip()]
-    if not kinds:
-        raise ConfigError("--controllers: give at least one controller kind")
-    for k in kinds:
-        try:
-            kind_form(k)
-        except ValueError as e:
-            raise ConfigError(f"--controllers: {e}") from None
-    return kinds
-
-
-def _scenarios(args) -> list:
-    from wmr_mj.league.doc import DOC_SCENARIOS
-    from wmr_mj.scenario import apply_overrides, load_scenario
-
-    engines = ["analytic", "mujoco"] if args.engine == "both" else [args.engine]
-    if args.doc and not args.scenarios:
-        return [(apply_overrides(load_scenario(n), args.set), list(e)) for n, e in DOC_SCENARIOS]
-    if not args.scenarios:
-        raise ConfigError("SCENARIO: give at least one scenario (or --doc FILE)")
-    return [(apply_overrides(load_scenario(s), args.set), engines) for s in args.scenarios]
-
-
-def cmd_league(args) -> int:
-    from wmr_mj.league.runner import LeagueInterrupted, run_league
-    from wmr_mj.league.table import league_json, markdown_table, write_figures
-
-    if args.check and not args.doc:
-        raise ConfigError("--check: only with --doc FILE")
-    kinds = _controllers(args.controllers)
-    scenarios = _scenarios(args)
-    if args.doc and not args.check and Path(args.doc).exists() and not args.force:
-        raise ConfigError(f"--doc: {args.doc} exists; pass --force to replace it")
-    out = None
-    if not args.check:
-        out = prepare_out_dir(args.out, "league", args.engine, args.force)
-    progress = progress_enabled(args)
-    interrupted = False
-    try:
-        rows = run_league(scenarios, kinds, out=out, record=not args.no_recordings and out is not None,
-                          progress=progress)
-    except LeagueInterrupted as e:
-        rows, interrupted = e.rows, True
-    result = league_json(rows)
-    if out is not None:
-        write_json_atomic(out / "league.json", result)
-        text = "".join(f"## {s}\n\n{markdown_table(rows, s)}\n" for s in dict.fromkeys(r["scenario"] for r in rows))
-        (out / "league.md").write_text("# League\n\n" + text, encoding="utf-8")
-        write_figures(rows, out / "figures")
-    if args.doc and not interrupted:
-        from wmr_mj.league.doc import league_markdown
-
-        cmd = f"wmr-mj league --doc {args.doc} --force"
-        text = league_markdown(rows, cmd)
-        doc = Path(args.doc)
-        if args.check:
-            old = doc.read_text(encoding="utf-8") if doc.is_file() else ""
-            if old != text:
-                import difflib
-
-                diff = list(difflib.unified_diff(old.splitlines(), text.splitlines(), str(doc), "fresh league",
-                                                 n=0, lineterm=""))
-                print("\n".join(diff[:40]), file=sys.stderr)
-                print(f"wmr-mj: {doc} differs from a fresh league; regenerate it with '{cmd}'", file=sys.stderr)
-                return 1
-            if not args.json:
-                print(f"{doc}: up to date")
-        else:
-            tmp = doc.with_name(f".{doc.name}.partial")
-            tmp.write_text(text, encoding="utf-8")
-            tmp.replace(doc)
-    if args.json:
-        print(json.dumps(jsonable(result), indent=2))
-    elif not args.check:
-        for s in dict.fromkeys(r["scenario"] for r in rows):
-            print(f"{s}\n{markdown_table(rows, s)}")
-        if out is not None:
-            print(f"results: {out / 'league.json'}")
-    if interrupted:
-        print("wmr-mj: interrupted (the entries that finished are written)", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    return 0
+    p.set_defaults(func=func)

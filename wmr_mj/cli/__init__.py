@@ -216,47 +216,11 @@ def _print_metrics_table(r) -> None:
             print(f"note: the {n} run stopped early ({s.stop_reason or 'unknown'})")
 
 
-# ------------------------------------------------------------------ inspect
 def cmd_inspect(args) -> int:
-    from wmr_mj.api.recordings import regular_file
+    """``inspect FILE`` (channels, metadata, metrics of a recording) or ``inspect FILE --against OTHER``."""
+    from wmr_mj.cli.recordings import cmd_inspect as impl
 
-    regular_file(args.file, "FILE", "an .mcap file")
-    if not getattr(args, "against", None):
-        from wmr_mj.recording.inspect import cmd_inspect as impl
-
-        return impl(args)
-    from wmr_mj.recording.compare_recordings import recording_diff
-    from wmr_mj.recording.reader import read_recording
-
-    regular_file(args.against, "--against", "an .mcap file")
-    a = read_recording(args.file)
-    try:
-        b = read_recording(args.against)
-    except ConfigError as e:
-        raise e.relabelled("--against") from None
-    res = recording_diff(a, b)
-    if not res["pairs"]:
-        raise ConfigError(f"no engine of {b.path} ({', '.join(b.series) or 'none'}) matches one of {a.path} "
-                          f"({', '.join(a.series) or 'none'})", key="--against")
-    if args.json:
-        print(json.dumps(res, indent=2))
-        return 0
-    keys = ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m", "rms_dist_m", "final_dist_m", "max_abs_voltage_v",
-            "max_abs_wheel_rate_rad_s", "sim_time_s")
-    print(f"A = {a.path}\nB = {b.path}")
-    for p in res["pairs"]:
-        print(f"\n{'metric':26s} {'A: ' + p['a_engine']:>18s} {'B: ' + p['b_engine']:>18s} {'B - A':>14s}")
-        for k in keys:
-            if k in p["metrics_a"] and k in p["metrics_b"]:
-                va, vb = p["metrics_a"][k], p["metrics_b"][k]
-                print(f"{k:26s} {va:18.6g} {vb:18.6g} {vb - va:14.4g}")
-        d = p["diff"]
-        print(f"series compared on {d['common_samples']} samples of A"
-              + (f", {d['common_span_s'][0]:.3f} .. {d['common_span_s'][1]:.3f} s" if d["common_span_s"] else ""))
-        for k, v in d.items():
-            if k.startswith("max_abs_diff_"):
-                print(f"  {k:32s} {v:14.6g}")
-    return 0
+    return impl(args)
 
 
 # ------------------------------------------------------------------ other commands (their own modules)
@@ -273,10 +237,21 @@ def cmd_stress(args) -> int:
 
 
 def cmd_campaign(args) -> int:
-    """``sweep``, ``sweep-report`` and ``view`` (wmr_mj.campaign)."""
+    """``sweep`` (over :func:`wmr_mj.sweep`), ``sweep-report`` and ``view`` (wmr_mj.campaign)."""
+    if args.campaign_command == "sweep":
+        from wmr_mj.cli.campaigns import cmd_sweep
+
+        return cmd_sweep(args)
     from wmr_mj.campaign.commands import run_command
 
     return run_command(args)
+
+
+def cmd_league(args) -> int:
+    """``league`` (over :func:`wmr_mj.league`)."""
+    from wmr_mj.cli.campaigns import cmd_league as impl
+
+    return impl(args)
 
 
 def cmd_schema(args) -> int:
@@ -378,7 +353,7 @@ def build_parser() -> argparse.ArgumentParser:
     from wmr_mj.campaign.commands import add_parsers
     from wmr_mj.league.command import add_league_parser
 
-    add_league_parser(sub, _add_set)
+    add_league_parser(sub, _add_set, cmd_league)
     add_parsers(sub, cmd_campaign)
     return ap
 
@@ -410,6 +385,3 @@ def main(argv: list[str] | None = None) -> int:
         except BrokenPipeError:
             return 0
 
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

@@ -1,0 +1,246 @@
+"""The controller league from Python: :func:`league` runs every controller on every scenario and engine under the
+same plant, limits and metrics, and returns a :class:`League` (its rows, as dicts and as a table).
+
+Files only with ``out``: ``league.json`` (the JSON of ``wmr-mj league --json``), ``league.md`` (a table per
+scenario), ``figures/<metric>.png``, and per entry ``runs/<scenario>/<controller>/metrics.json`` (with
+``record=True`` also its ``run.mcap``, ``run.rrd`` and ``runs/<scenario>/side_by_side.rrd``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable, Literal
+
+from wmr_mj.api.scenarios import ScenarioLike, as_scenario
+from wmr_mj.errors import ConfigError
+
+__all__ = ["League", "league"]
+
+#: Columns of :meth:`League.to_arrow` besides the metrics.
+_ID_COLUMNS = ("scenario", "controller", "engine", "sensors", "completed", "certified")
+
+
+@dataclass
+class League:
+    """The league table: one row per scenario, controller and engine.
+
+    Attributes
+    ----------
+    rows : list of dict
+        ``scenario``, ``description``, ``controller``, ``engine``, ``sensors`` (the pose sensor the entry had),
+        ``metrics`` (every run metric: ``max_dist_m``, ``rms_cross_track_m``, ``electrical_energy_j``, ...),
+        ``certificate`` (the controller's own), ``params`` (the controller's parameters) and ``dir`` (the
+        entry's folder, with ``out``).
+    out : Path or None
+        The output folder, when files were written.
+    artifacts : dict
+        ``league_json``, ``league_md`` -> their paths, ``figures`` -> the list of figure paths (with ``out``).
+    """
+
+    rows: list
+    out: Path | None = None
+    artifacts: dict = field(default_factory=dict)
+
+    @property
+    def complete(self) -> bool:
+        """Every entry ran to its end (none interrupted or diverged)."""
+        return all(r["metrics"]["completed"] for r in self.rows)
+
+    def to_dict(self) -> dict:
+        """The JSON object of ``wmr-mj league --json``: ``{"results": [row, ...]}``."""
+        from wmr_mj.league.table import league_json
+        from wmr_mj.output import jsonable
+
+        return jsonable(league_json(self.rows))
+
+    def markdown(self, scenario: str | None = None) -> str:
+        """The table of one scenario (default: every scenario, each under a ``## name`` heading) in markdown,
+        as ``league.md`` holds it."""
+        from wmr_mj.league.table import markdown_table
+
+        if scenario is not None:
+            return markdown_table(self.rows, scenario)
+        return "".join(f"## {s}\n\n{markdown_table(self.rows, s)}\n" for s in self.scenarios)
+
+    @property
+    def scenarios(self) -> list[str]:
+        """Scenario names, in the order they ran."""
+        return list(dict.fromkeys(r["scenario"] for r in self.rows))
+
+    def to_arrow(self):
+        """The rows as a flat :class:`pyarrow.Table`: ``scenario``, ``controller``, ``engine``, ``sensors``,
+        ``completed``, ``certified`` (the controller's certificate, null when it has none) and one column per
+        numeric metric."""
+        import pyarrow as pa
+
+        keys = list(dict.fromkeys(k for r in self.rows for k, v in r["metrics"].items()
+                                  if isinstance(v, (int, float)) and not isinstance(v, bool)))
+        cols = {"scenario": [r["scenario"] for r in self.rows], "controller": [r["controller"] for r in self.rows],
+                "engine": [r["engine"] for r in self.rows], "sensors": [r["sensors"] for r in self.rows],
+                "completed": [bool(r["metrics"]["completed"]) for r in self.rows],
+                "certified": [r["certificate"].get("certified") for r in self.rows]}
+        types = {"completed": pa.bool_(), "certified": pa.bool_()}
+        arrays = {k: pa.array(v, type=types.get(k, pa.string())) for k, v in cols.items()}
+        for k in keys:
+            arrays[k] = pa.array([r["metrics"].get(k) for r in self.rows], type=pa.float64())
+        return pa.table(arrays)
+
+    def to_pandas(self):
+        """:meth:`to_arrow` as a :class:`pandas.DataFrame` (needs pandas)."""
+        return self.to_arrow().to_pandas()
+
+    def __repr__(self) -> str:
+        ctrls = list(dict.fromkeys(r["controller"] for r in self.rows))
+        return f"<League {len(self.rows)} entries: {', '.join(self.scenarios)} x {', '.join(ctrls)}>"
+
+
+def _engines(engine, key: str = "engine") -> list[str]:
+    from wmr_mj.engines import ENGINES
+
+    if engine == "both":
+        return list(ENGINES)
+    items = [engine] if isinstance(engine, str) else list(engine) if isinstance(engine, (list, tuple)) else [engine]
+    bad = [e for e in items if e not in ENGINES]
+    if bad or not items:
+        raise ConfigError(f"must be 'analytic', 'mujoco', 'both' or a list of engines, got {engine!r}", key=key)
+    return list(dict.fromkeys(items))
+
+
+def _entries(scenarios, engine, overrides) -> list:
+    from wmr_mj.api.scenarios import _nest
+
+    items = [scenarios] if not isinstance(scenarios, (list, tuple)) else list(scenarios)
+    if not items:
+        raise ConfigError("give at least one scenario", key="scenarios")
+    out = []
+    for it in items:
+        engines = _engines(engine)
+        if isinstance(it, tuple):
+            if len(it) != 2:
+                raise ConfigError(f"an entry is a scenario or a pair (scenario, engines), got {it!r}", key="scenarios")
+            it, engines = it[0], _engines(it[1], "scenarios")
+        try:
+            sc = as_scenario(it)
+        except ConfigError as e:
+            raise e.relabelled("scenarios") if e.key == "scenario" else e
+        if overrides:
+            sc = sc.with_overrides(**_nest(overrides))
+        out.append((sc, engines))
+    return out
+
+
+def _kinds(controllers) -> list[str]:
+    from wmr_mj.league.runner import LEAGUE_CONTROLLERS
+    from wmr_mj.scenario.controller_section import kind_form
+
+    if controllers is None:
+        return list(LEAGUE_CONTROLLERS)
+    kinds = [controllers] if isinstance(controllers, str) else list(controllers)
+    if not kinds:
+        raise ConfigError("give at least one controller kind", key="controllers")
+    for k in kinds:
+        try:
+            kind_form(k) if isinstance(k, str) else kind_form(repr(k))
+        except ValueError as e:
+            raise ConfigError(str(e), key="controllers") from None
+    return kinds
+
+
+def _write(lg: League, d: Path) -> None:
+    from wmr_mj.league.table import write_figures
+    from wmr_mj.output import write_json_atomic
+
+    write_json_atomic(d / "league.json", lg.to_dict())
+    tmp = d / ".league.md.partial"
+    tmp.write_text("# League\n\n" + lg.markdown(), encoding="utf-8")
+    tmp.replace(d / "league.md")
+    figs = write_figures(lg.rows, d / "figures")
+    lg.artifacts = {"league_json": d / "league.json", "league_md": d / "league.md", "figures": figs}
+
+
+def league(scenarios: ScenarioLike | Iterable, controllers: Iterable[str] | None = None,
+           engine: Literal["analytic", "mujoco", "both"] = "analytic", out: str | Path | None = None, *,
+           overrides: dict | None = None, record: bool = False, if_exists: Literal["error", "replace", "new"] = "error",
+           progress: bool = False) -> League:
+    """Run every controller on every scenario and engine: the same plant, reference, limits, design and sensors
+    for all (a scenario without a pose sensor gets odometry, so that the pose-aware controllers can run).
+
+    Parameters
+    ----------
+    scenarios : Scenario, str, Path or list of them
+        Loaded scenarios, files or shipped names; an item may also be a pair ``(scenario, engines)`` to run it on
+        other engines than ``engine`` (e.g. ``("ellipse_slippery", ["mujoco"])``).
+    controllers : list of str, optional
+        Controller kinds: shipped (:func:`wmr_mj.controllers` lists them), ``"module.path:ClassName"`` or
+        ``"file:path.py:ClassName"``; default every shipped controller (``sqs``, ``sqs_pose``, ``lqr``,
+        ``kanayama``, ``pid_wheels``).
+    engine : {"analytic", "mujoco", "both"}
+        The engines of every scenario given without its own.
+    out : str or Path, optional
+        Folder for ``league.json``, ``league.md``, figures and each entry's ``metrics.json``. Without it nothing
+        is written.
+    overrides : dict, optional
+        Dot-path keys applied to every scenario (as ``--set``), e.g. ``{"simulation.duration_s": 5}``.
+    record : bool
+        Also write each entry's ``run.mcap`` and ``run.rrd`` and a side-by-side Rerun recording per scenario.
+        Needs ``out``.
+    if_exists : {"error", "replace", "new"}
+        When ``out`` holds files: refuse, replace them by this league's, or write to ``out-2``, ...
+    progress : bool
+        Draw a progress bar per entry on stderr.
+
+    Returns
+    -------
+    League
+
+    Raises
+    ------
+    ConfigError
+        A bad scenario, controller kind, engine or ``out`` (``error.key`` names it); raised before anything runs.
+    Interrupted
+        Ctrl-C during the league; ``error.result`` is the :class:`League` of the entries that ran (written to
+        ``out`` when given).
+
+    Examples
+    --------
+    >>> import wmr_mj as wm
+    >>> lg = wm.league("paper_circle", ["sqs", "lqr"], overrides={"simulation.duration_s": 2.0})
+    >>> [(r["controller"], r["engine"]) for r in lg.rows]
+    [('sqs', 'analytic'), ('lqr', 'analytic')]
+    """
+    from wmr_mj.output import OutputFolder
+
+    kinds = _kinds(controllers)
+    entries = _entries(scenarios, engine, overrides)
+    if record and out is None:
+        raise ConfigError("recordings are files: give out=DIR as well", key="record")
+    folder = None
+    if out is not None:
+        folder = OutputFolder(out, if_exists, key="out")
+        folder.check()
+    from wmr_mj.league.runner import LeagueInterrupted, run_league
+
+    d = folder.claim() if folder is not None else None
+    interrupted = False
+    try:
+        rows = run_league(entries, kinds, out=d, record=bool(record), progress=progress)
+    except LeagueInterrupted as e:
+        rows, interrupted = e.rows, True
+    except BaseException:
+        if folder is not None:
+            folder.abandon()
+        raise
+    lg = League(rows=rows)
+    if folder is not None:
+        for r in rows:
+            r["dir"] = str(folder.final_path(r["dir"]))
+        _write(lg, d)
+        lg.out = folder.publish()
+        lg.artifacts = {k: ([folder.final_path(p) for p in v] if isinstance(v, list) else folder.final_path(v))
+                        for k, v in lg.artifacts.items()}
+    if interrupted:
+        from wmr_mj.api.runs import Interrupted
+
+        raise Interrupted(lg)
+    return lg

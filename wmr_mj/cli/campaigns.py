@@ -1,0 +1,139 @@
+"""``wmr-mj sweep`` and ``wmr-mj league``: argument parsing, printing and exit codes over :func:`wmr_mj.sweep` and
+:func:`wmr_mj.league` (their parsers are :mod:`wmr_mj.campaign.commands` and :mod:`wmr_mj.league.command`)."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+from wmr_mj.errors import ConfigError
+
+__all__ = ["cmd_sweep", "cmd_league"]
+
+EXIT_INTERRUPTED = 130
+#: API argument -> the command line's name for it (in error messages).
+_SWEEP_KEYS = {"out": "--out", "workers": "--workers", "scheduler": "--scheduler", "resume": "--resume",
+               "campaign": "CAMPAIGN", "report": "--no-report"}
+_LEAGUE_KEYS = {"out": "--out", "controllers": "--controllers", "scenarios": "SCENARIO", "engine": "--engine",
+                "record": "--no-recordings"}
+
+
+def _relabelled(e: ConfigError, keys: dict) -> ConfigError:
+    return e.relabelled(keys[e.key]) if e.key in keys else e
+
+
+# ------------------------------------------------------------------ sweep
+def cmd_sweep(args) -> int:
+    """The ``wmr-mj sweep`` command."""
+    from wmr_mj.api.runs import Interrupted
+    from wmr_mj.api.sweeps import sweep
+    from wmr_mj.campaign.spec import load_campaign
+    from wmr_mj.output import progress_enabled
+
+    campaign = load_campaign(args.campaign)
+    if args.scheduler is not None and args.workers is not None:
+        raise ConfigError("--workers: not with --scheduler (the cluster has its own workers)")
+    if args.workers is not None and args.workers < 0:
+        raise ConfigError(f"--workers: must be 0 (in this process) or a number of worker processes, got {args.workers}")
+    workers = 0 if args.scheduler is not None else ((os.cpu_count() or 1) if args.workers is None else args.workers)
+    out = Path(args.out) if args.out else Path("runs") / f"campaign-{campaign.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    interrupted = False
+    try:
+        s = sweep(campaign, out, workers, args.scheduler, args.resume, progress_enabled(args),
+                  report=not args.no_report)
+    except Interrupted as e:
+        s, interrupted = e.result, True
+    except ConfigError as e:
+        raise _relabelled(e, _SWEEP_KEYS) from None
+    if args.json:
+        print(json.dumps(s.to_dict()))
+    else:
+        print(f"{campaign.name}: {s.rows}/{s.summary['rows_expected']} rows ({s.ok} ok, {s.diverged} diverged, "
+              f"{s.error} error) in {out}; {s.robot_steps_per_s:.0f} robot-steps/s over {s.elapsed_s:.1f} s")
+        if s.report is not None:
+            print(f"  report: {s.report}")
+    if interrupted:
+        print(f"wmr-mj: interrupted; finished rows are in {out / 'results.parquet'}; continue with "
+              f"'wmr-mj sweep {args.campaign} --out {out} --resume'", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return 0
+
+
+# ------------------------------------------------------------------ league
+def _league_scenarios(args) -> list:
+    from wmr_mj.league.doc import DOC_SCENARIOS
+    from wmr_mj.scenario import apply_overrides, load_scenario
+
+    if args.doc and not args.scenarios:
+        return [(apply_overrides(load_scenario(n), args.set), list(e)) for n, e in DOC_SCENARIOS]
+    if not args.scenarios:
+        raise ConfigError("SCENARIO: give at least one scenario (or --doc FILE)")
+    return [apply_overrides(load_scenario(s), args.set) for s in args.scenarios]
+
+
+def _check_doc(doc: Path, text: str, cmd: str, quiet: bool) -> int:
+    old = doc.read_text(encoding="utf-8") if doc.is_file() else ""
+    if old != text:
+        import difflib
+
+        diff = list(difflib.unified_diff(old.splitlines(), text.splitlines(), str(doc), "fresh league", n=0,
+                                         lineterm=""))
+        print("\n".join(diff[:40]), file=sys.stderr)
+        print(f"wmr-mj: {doc} differs from a fresh league; regenerate it with '{cmd}'", file=sys.stderr)
+        return 1
+    if not quiet:
+        print(f"{doc}: up to date")
+    return 0
+
+
+def cmd_league(args) -> int:
+    """The ``wmr-mj league`` command (``--doc FILE`` writes or, with ``--check``, checks docs/league.md)."""
+    from wmr_mj.api.leagues import league
+    from wmr_mj.api.runs import Interrupted
+    from wmr_mj.output import default_run_dir, progress_enabled
+
+    if args.check and not args.doc:
+        raise ConfigError("--check: only with --doc FILE")
+    kinds = None if args.controllers is None else [k.strip() for k in args.controllers.split(",") if k.strip()]
+    scenarios = _league_scenarios(args)
+    if args.doc and not args.check and Path(args.doc).exists() and not args.force:
+        raise ConfigError(f"--doc: {args.doc} exists; pass --force to replace it")
+    out = None
+    if not args.check:
+        out = args.out if args.out else default_run_dir("league", args.engine)
+    if_exists = "new" if not args.out else ("replace" if args.force else "error")
+    interrupted = False
+    try:
+        lg = league(scenarios, kinds, args.engine, out, record=not args.no_recordings and out is not None,
+                    if_exists=if_exists, progress=progress_enabled(args))
+    except Interrupted as e:
+        lg, interrupted = e.result, True
+    except ConfigError as e:
+        raise _relabelled(e, _LEAGUE_KEYS) from None
+    rc = 0
+    if args.doc and not interrupted:
+        from wmr_mj.league.doc import league_markdown
+
+        cmd = f"wmr-mj league --doc {args.doc} --force"
+        text = league_markdown(lg.rows, cmd)
+        doc = Path(args.doc)
+        if args.check:
+            rc = _check_doc(doc, text, cmd, args.json)
+        else:
+            tmp = doc.with_name(f".{doc.name}.partial")
+            tmp.write_text(text, encoding="utf-8")
+            tmp.replace(doc)
+    if args.json and rc == 0:
+        print(json.dumps(lg.to_dict(), indent=2))
+    elif not args.check:
+        for s in lg.scenarios:
+            print(f"{s}\n{lg.markdown(s)}")
+        if lg.out is not None:
+            print(f"results: {lg.artifacts['league_json']}")
+    if interrupted:
+        print("wmr-mj: interrupted (the entries that finished are written)", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return rc

@@ -18,8 +18,9 @@ Every public name is in ``__all__``; everything else (the subpackages ``wmr_mj.m
 load on first use. Errors are :class:`ConfigError` (with the offending ``key``), warnings
 :class:`WmrWarning`.
 
-Note: ``wm.design`` is the function :func:`wmr_mj.api.designs.design`, also after the internal subpackage
-``wmr_mj.design`` has been imported (``from wmr_mj.design import ...`` still reaches that subpackage).
+Note: ``wm.design`` and ``wm.league`` are the functions :func:`wmr_mj.api.designs.design` and
+:func:`wmr_mj.api.leagues.league`, also after the internal subpackages ``wmr_mj.design`` and ``wmr_mj.league``
+have been imported (``from wmr_mj.design import ...`` still reaches the subpackage).
 """
 
 from __future__ import annotations
@@ -52,7 +53,7 @@ def __getattr__(name: str):
         import importlib
 
         value = getattr(importlib.import_module(_LAZY[name]), name)
-        if name != "design":  # "design" is served by the property below
+        if name not in _SHADOWED:  # those are served by the properties below
             globals()[name] = value
         return value
     raise AttributeError(f"module 'wmr_mj' has no attribute {name!r}")
@@ -62,20 +63,32 @@ def __dir__():
     return sorted(set(globals()) | set(__all__))
 
 
-class _Package(types.ModuleType):
-    """The package module: ``wmr_mj.design`` stays the API function when the import system binds the
-    internal subpackage of that name to the package (it sets the attribute after importing a submodule)."""
+#: Public functions named like an internal subpackage (``wmr_mj.design``, ``wmr_mj.league``): the import system
+#: binds a subpackage to the package's attribute once one of its modules is imported; the API function stays.
+_SHADOWED = ("design", "league")
 
-    @property
-    def design(self):
-        from wmr_mj.api.designs import design
 
-        self.__dict__["design"] = design  # for tools that read the module's namespace (pdoc, help)
-        return design
+def _function_property(name: str) -> property:
+    def get(self):
+        import importlib
 
-    @design.setter
-    def design(self, value):  # the import system binding the subpackage wmr_mj.design: keep the function
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        self.__dict__[name] = value  # for tools that read the module's namespace (pdoc, help)
+        return value
+
+    def set_(self, value):  # the import system binding the subpackage of that name: keep the function
         pass
+
+    return property(get, set_, doc=f"The API function ``{name}`` (not the internal subpackage of that name).")
+
+
+class _Package(types.ModuleType):
+    """The package module: ``wmr_mj.design`` and ``wmr_mj.league`` stay the API functions when the import system
+    binds the internal subpackages of those names to the package (it sets the attribute after importing a
+    submodule)."""
+
+    design = _function_property("design")
+    league = _function_property("league")
 
 
 sys.modules[__name__].__class__ = _Package

@@ -164,6 +164,39 @@ def _engine_list(engine: str) -> list[str]:
     return [engine]
 
 
+def _with_controller(sc: Scenario, controller, params) -> tuple[Scenario, type | None]:
+    """The scenario with ``controller`` (a kind or a class) and its ``params``; the class when one was given."""
+    if controller is None:
+        if params is not None:
+            raise ConfigError("give controller= as well (the parameters are a controller's)", key="controller_params")
+        return sc, None
+    if params is not None and not isinstance(params, dict):
+        raise ConfigError(f"must be a dict of keyword arguments, got {type(params).__name__}", key="controller_params")
+    cls = None
+    if isinstance(controller, str):
+        kind = controller
+    else:
+        from wmr_mj.engines.controller_factory import controller_class, kind_label
+        from wmr_mj.scenario.controller_section import kind_form
+
+        cls = controller_class(controller, sc)  # checked here, before anything runs
+        kind = kind_label(cls)
+        try:
+            kind_form(kind)
+        except ValueError:
+            raise ConfigError(f"{kind} is not at the top level of a module: define the class at the top of the "
+                              f"module or notebook", key="controller") from None
+    from wmr_mj.scenario.controller_section import SHIPPED_KINDS
+
+    over: dict = {"kind": kind}
+    if params is not None:
+        over[kind if kind in SHIPPED_KINDS else "params"] = params
+    try:
+        return sc.with_overrides(controller=over), cls
+    except ConfigError as e:
+        raise e.relabelled("controller") if e.key == "controller.kind" and cls is not None else e
+
+
 def _formats(record: bool | str | Iterable[str]) -> tuple[str, ...]:
     if record is True:
         return RECORDING_FORMATS
@@ -237,7 +270,7 @@ def _write(run_: Run, folder: OutputFolder, formats: tuple[str, ...], rate: floa
 def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoco", "both"] = "analytic",
         out: str | Path | OutputFolder | None = None, record: bool | str | Iterable[str] = False, *,
         log_rate_hz: float | None = None, if_exists: Literal["error", "replace", "new"] = "error",
-        progress: bool = False, controller: str | type | None = None) -> Run:
+        progress: bool = False, controller: str | type | None = None, controller_params: dict | None = None) -> Run:
     """Run ``scenario`` closed loop and return its metrics and time series.
 
     Parameters
@@ -262,8 +295,12 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
     controller : str or type, optional
         Another controller than the scenario's ``[controller] kind``: a kind (``"lqr"``, ``"pkg.mod:Class"``,
         :func:`~wmr_mj.api.controller_catalog.controllers` lists the shipped ones), or a class implementing
-        :class:`controllers.Controller` (e.g. defined in a notebook). A class gets the scenario's
-        ``[controller.params]`` as keyword arguments (set them with ``overrides={"controller.params.NAME": v}``).
+        :class:`controllers.Controller`, defined at the top level of a module or a notebook. The run's scenario
+        then says ``kind = "<module>:<ClassName>"`` (``"__main__:MyController"`` in a notebook), and the class
+        given is the one that runs.
+    controller_params : dict, optional
+        Keyword arguments of ``controller``'s constructor (``[controller.params]`` of a user's controller,
+        ``[controller.<kind>]`` of a shipped one), validated like the file.
 
     Returns
     -------
@@ -291,14 +328,7 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
     >>> r.metrics["analytic"]["sim_time_s"], r.artifacts
     (2.0, {})
     """
-    sc = as_scenario(scenario)
-    kind = None
-    if isinstance(controller, str):
-        sc = sc.with_overrides(controller={"kind": controller})
-    elif controller is not None:
-        from wmr_mj.engines.controller_factory import controller_class
-
-        kind = controller_class(controller, sc)  # a class: checked here, before anything runs
+    sc, kind = _with_controller(as_scenario(scenario), controller, controller_params)
     engines = _engine_list(engine)
     formats = _formats(record)
     folder = None

@@ -160,7 +160,7 @@ def _write(lg: League, d: Path) -> None:
 
 
 def league(scenarios: ScenarioLike | Iterable, controllers: Iterable[str] | None = None,
-           engine: Literal["analytic", "mujoco", "both"] = "analytic", out: str | Path | None = None, *,
+           engine: Literal["analytic", "mujoco", "both"] = "analytic", out=None, *,
            overrides: dict | None = None, record: bool = False, if_exists: Literal["error", "replace", "new"] = "error",
            progress: bool = False) -> League:
     """Run every controller on every scenario and engine: the same plant, reference, limits, design and sensors
@@ -177,7 +177,7 @@ def league(scenarios: ScenarioLike | Iterable, controllers: Iterable[str] | None
         ``kanayama``, ``pid_wheels``).
     engine : {"analytic", "mujoco", "both"}
         The engines of every scenario given without its own.
-    out : str or Path, optional
+    out : str, Path or OutputFolder, optional
         Folder for ``league.json``, ``league.md``, figures and each entry's ``metrics.json``. Without it nothing
         is written.
     overrides : dict, optional
@@ -217,7 +217,7 @@ def league(scenarios: ScenarioLike | Iterable, controllers: Iterable[str] | None
         raise ConfigError("recordings are files: give out=DIR as well", key="record")
     folder = None
     if out is not None:
-        folder = OutputFolder(out, if_exists, key="out")
+        folder = out if isinstance(out, OutputFolder) else OutputFolder(out, if_exists, key="out")
         folder.check()
     from wmr_mj.league.runner import LeagueInterrupted, run_league
 

@@ -93,7 +93,7 @@ def cmd_league(args) -> int:
     """The ``wmr-mj league`` command (``--doc FILE`` writes or, with ``--check``, checks docs/league.md)."""
     from wmr_mj.api.leagues import league
     from wmr_mj.api.runs import Interrupted
-    from wmr_mj.output import default_run_dir, progress_enabled
+    from wmr_mj.output import OutputFolder, default_run_dir, progress_enabled
 
     if args.check and not args.doc:
         raise ConfigError("--check: only with --doc FILE")
@@ -103,12 +103,12 @@ def cmd_league(args) -> int:
         raise ConfigError(f"--doc: {args.doc} exists; pass --force to replace it")
     out = None
     if not args.check:
-        out = args.out if args.out else default_run_dir("league", args.engine)
-    if_exists = "new" if not args.out else ("replace" if args.force else "error")
+        if_exists = "new" if not args.out else ("replace" if args.force else "error")
+        out = OutputFolder(args.out or default_run_dir("league", args.engine), if_exists, key="--out")
     interrupted = False
     try:
         lg = league(scenarios, kinds, args.engine, out, record=not args.no_recordings and out is not None,
-                    if_exists=if_exists, progress=progress_enabled(args))
+                    progress=progress_enabled(args))
     except Interrupted as e:
         lg, interrupted = e.result, True
     except ConfigError as e:

@@ -223,7 +223,7 @@ def test_sigterm_keeps_what_finished(tmp_path):
         time.sleep(0.05)
     os.kill(proc.pid, signal.SIGTERM)
     stdout, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 130, stderr
+    assert proc.returncode == 128 + signal.SIGTERM, stderr  # as every command stopped by SIGTERM
     js = json.loads(stdout)
     assert js["interrupted"] and 2 <= js["rows"] < 12
     summary = json.loads((out / "summary.json").read_text())

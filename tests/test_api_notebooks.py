@@ -15,7 +15,8 @@ NOTEBOOKS = sorted((REPO / "docs" / "examples").glob("*.ipynb"))
 
 
 def test_there_are_notebooks():
-    assert {p.name for p in NOTEBOOKS} >= {"quickstart.ipynb", "model_vs_physics.ipynb"}
+    assert {p.name for p in NOTEBOOKS} >= {"quickstart.ipynb", "model_vs_physics.ipynb", "stressed_plant.ipynb",
+                                           "robustness_campaign.ipynb", "user_controller.ipynb"}
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])

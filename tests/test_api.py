@@ -68,7 +68,8 @@ def test_design_stays_the_function_after_the_subpackage_is_imported():
 
 
 def test_docstring_examples_run():
-    for mod in ("wmr_mj.api.scenarios", "wmr_mj.api.designs", "wmr_mj.api.runs"):
+    for mod in ("wmr_mj.api.scenarios", "wmr_mj.api.designs", "wmr_mj.api.runs", "wmr_mj.api.leagues",
+                "wmr_mj.api.controller_catalog"):
         res = doctest.testmod(importlib.import_module(mod), optionflags=doctest.ELLIPSIS)
         assert res.attempted > 0 and res.failed == 0, mod
 

@@ -202,6 +202,17 @@ def test_league_bad_input_names_the_argument(tmp_path):
         assert e.value.key == key, (key, str(e.value))
 
 
+def test_league_stays_the_function_after_the_subpackage_is_imported():
+    import importlib
+
+    importlib.import_module("wmr_mj.league.runner")
+    importlib.import_module("wmr_mj.league.table")
+    assert callable(wm.league) and wm.league.__module__ == "wmr_mj.api.leagues"
+    from wmr_mj.league import run_league  # the subpackage is still reachable
+
+    assert run_league.__module__ == "wmr_mj.league.runner"
+
+
 # ------------------------------------------------------------------ controllers
 def test_controllers_lists_what_scenarios_accept():
     from controllers.shipped import SHIPPED

@@ -343,8 +343,8 @@ def main(argv=None) -> int:
             ap.error(f"--tree: expected LABEL=PATH, got {t!r}")
         label, path = t.split("=", 1)
         p = Path(path).resolve()
-        if not (p / "wmr_mj" / "cli.py").is_file():
-            ap.error(f"--tree: {p} holds no wmr_mj/cli.py")
+        if not ((p / "wmr_mj" / "cli.py").is_file() or (p / "wmr_mj" / "cli" / "__init__.py").is_file()):
+            ap.error(f"--tree: {p} holds no wmr_mj/cli.py or wmr_mj/cli/")
         trees[label] = p
     shown = list(sys.argv[1:] if argv is None else argv)
     if args.checks:

@@ -90,6 +90,22 @@ def test_sweep_without_out_writes_nothing_and_changes_nothing_global(campaign_fi
     assert s.out is None and s.to_arrow().num_rows == 6 and s.complete
 
 
+def test_sweep_on_an_embedded_cluster_gives_the_same_rows_and_restores_dask(campaign_file):
+    """``workers=1``: a LocalCluster for the call only; the rows are the serial ones, and Dask's (global)
+    configuration, the signal handlers and the root logger are as before (distributed imported first: importing
+    it adds its defaults to dask's configuration once)."""
+    pytest.importorskip("distributed")
+    import distributed  # noqa: F401
+
+    before = _global_state()
+    s = wm.sweep(campaign_file, workers=1)
+    assert _global_state() == before
+    assert s.summary["mode"] == "local_cluster" and s.summary["workers"] == 1
+    serial = wm.sweep(campaign_file)
+    drop = ["wall_time_s", "engine_path"]
+    assert s.to_arrow().drop(drop).equals(serial.to_arrow().drop(drop))
+
+
 def test_sweep_with_out_keeps_the_folder_and_writes_the_report_when_asked(campaign_file, tmp_path):
     s = wm.sweep(str(campaign_file), out=tmp_path / "o", report=True)
     assert s.out == tmp_path / "o" and s.report == tmp_path / "o" / "report.md" and s.report.is_file()

@@ -216,11 +216,19 @@ def _print_metrics_table(r) -> None:
             print(f"note: the {n} run stopped early ({s.stop_reason or 'unknown'})")
 
 
+# ------------------------------------------------------------------ inspect
 def cmd_inspect(args) -> int:
-    """``inspect FILE`` (channels, metadata, metrics of a recording) or ``inspect FILE --against OTHER``."""
-    from wmr_mj.cli.recordings import cmd_inspect as impl
+    from wmr_mj.api.recordings import regular_file
 
-    return impl(args)
+    regular_file(args.file, "FILE", "an .mcap file")
+    if not getattr(args, "against", None):
+        from wmr_mj.recording.inspect import cmd_inspect as impl
+
+        return impl(args)
+    from wmr_mj.recording.compare_recordings import cmd_inspect_against
+
+    regular_file(args.against, "--against", "an .mcap file")
+    return cmd_inspect_against(args)
 
 
 # ------------------------------------------------------------------ other commands (their own modules)

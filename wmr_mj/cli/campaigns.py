@@ -74,21 +74,6 @@ def _league_scenarios(args) -> list:
     return [apply_overrides(load_scenario(s), args.set) for s in args.scenarios]
 
 
-def _check_doc(doc: Path, text: str, cmd: str, quiet: bool) -> int:
-    old = doc.read_text(encoding="utf-8") if doc.is_file() else ""
-    if old != text:
-        import difflib
-
-        diff = list(difflib.unified_diff(old.splitlines(), text.splitlines(), str(doc), "fresh league", n=0,
-                                         lineterm=""))
-        print("\n".join(diff[:40]), file=sys.stderr)
-        print(f"wmr-mj: {doc} differs from a fresh league; regenerate it with '{cmd}'", file=sys.stderr)
-        return 1
-    if not quiet:
-        print(f"{doc}: up to date")
-    return 0
-
-
 def cmd_league(args) -> int:
     """The ``wmr-mj league`` command (``--doc FILE`` writes or, with ``--check``, checks docs/league.md)."""
     from wmr_mj.api.leagues import league
@@ -113,20 +98,12 @@ def cmd_league(args) -> int:
         lg, interrupted = e.result, True
     except ConfigError as e:
         raise _relabelled(e, _LEAGUE_KEYS) from None
-    rc = 0
     if args.doc and not interrupted:
-        from wmr_mj.league.doc import league_markdown
+        from wmr_mj.league.doc import write_league_doc
 
-        cmd = f"wmr-mj league --doc {args.doc} --force"
-        text = league_markdown(lg.rows, cmd)
-        doc = Path(args.doc)
-        if args.check:
-            rc = _check_doc(doc, text, cmd, args.json)
-        else:
-            tmp = doc.with_name(f".{doc.name}.partial")
-            tmp.write_text(text, encoding="utf-8")
-            tmp.replace(doc)
-    if args.json and rc == 0:
+        if write_league_doc(lg.rows, Path(args.doc), check=args.check, quiet=args.json) != 0:
+            return 1
+    if args.json:
         print(json.dumps(lg.to_dict(), indent=2))
     elif not args.check:
         for s in lg.scenarios:
@@ -136,4 +113,4 @@ def cmd_league(args) -> int:
     if interrupted:
         print("wmr-mj: interrupted (the entries that finished are written)", file=sys.stderr)
         return EXIT_INTERRUPTED
-    return rc
+    return 0

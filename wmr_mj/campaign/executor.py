@@ -122,6 +122,13 @@ class DaskRunner:
 
     def __enter__(self) -> "DaskRunner":
         try:
+            return self._start()
+        except BaseException:  # a cluster that failed to come up: stop what started, restore dask's configuration
+            self.close()
+            raise
+
+    def _start(self) -> "DaskRunner":
+        try:
             import dask
             from distributed import Client, LocalCluster
         except ImportError:

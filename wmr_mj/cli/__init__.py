@@ -245,10 +245,21 @@ def cmd_stress(args) -> int:
 
 
 def cmd_campaign(args) -> int:
-    """``sweep``, ``sweep-report`` and ``view`` (wmr_mj.campaign)."""
+    """``sweep`` (over :func:`wmr_mj.sweep`), ``sweep-report`` and ``view`` (wmr_mj.campaign)."""
+    if args.campaign_command == "sweep":
+        from wmr_mj.cli.campaigns import cmd_sweep
+
+        return cmd_sweep(args)
     from wmr_mj.campaign.commands import run_command
 
     return run_command(args)
+
+
+def cmd_league(args) -> int:
+    """``league`` (over :func:`wmr_mj.league`)."""
+    from wmr_mj.cli.campaigns import cmd_league as impl
+
+    return impl(args)
 
 
 def cmd_schema(args) -> int:
@@ -350,7 +361,7 @@ def build_parser() -> argparse.ArgumentParser:
     from wmr_mj.campaign.commands import add_parsers
     from wmr_mj.league.command import add_league_parser
 
-    add_league_parser(sub, _add_set)
+    add_league_parser(sub, _add_set, cmd_league)
     add_parsers(sub, cmd_campaign)
     return ap
 
@@ -382,6 +393,3 @@ def main(argv: list[str] | None = None) -> int:
         except BrokenPipeError:
             return 0
 
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

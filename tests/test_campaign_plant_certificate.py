@@ -16,7 +16,7 @@ import pytest
 
 from wmr_mj.campaign.plan import CampaignPlan, plant_model, sample_setup
 from wmr_mj.model.plant_model import PlantModel
-from wmr_mj.model.plant_params import PlantParams, box_inertia
+from wmr_mj.model.plant_params import PlantParams
 from wmr_mj.scenario.loading import load_scenario
 from wmr_mj.scenario.overrides import apply_overrides
 

@@ -58,6 +58,24 @@ def test_run_writes_figures_and_notes_when_matplotlib_is_missing(tmp_path, capsy
         monkeypatch.setitem(sys.modules, mod, None)  # import fails as if matplotlib were not installed
     out = tmp_path / "without"
     assert main(["run", "--set", "simulation.duration_s=1.0", "--out", str(out), "--no-mcap", "--no-rrd"]) == 0
-    assert f"note: {FIGURES_NOTE}" in capsys.readouterr().err
+    assert f"warning: {FIGURES_NOTE}" in capsys.readouterr().err
     assert sorted(p.name for p in out.iterdir()) == ["metrics.json"]  # no empty figures folder
     assert run_figures({}, out, "x") == ({}, None)
+
+
+def test_the_api_draws_the_figures_only_when_asked(tmp_path):
+    """wm.run(out=..., figures=True) draws them (the CLI's default), without figures=True it does not;
+    figures without out is an error naming the argument."""
+    import wmr_mj as wm
+    from wmr_mj.errors import ConfigError
+
+    sc = wm.load_scenario("paper_circle", {"simulation.duration_s": 1.0, "design.n_points": 20})
+    r = wm.run(sc, out=tmp_path / "a", figures=True)
+    assert sorted(k for k in r.artifacts if k.startswith("figure_")) == sorted(
+        f"figure_{n.removesuffix('.png')}" for n in FIGURE_NAMES)
+    assert all(r.artifacts[f"figure_{n.removesuffix('.png')}"].is_file() for n in FIGURE_NAMES)
+    r = wm.run(sc, out=tmp_path / "b")
+    assert not (tmp_path / "b" / "figures").exists() and not any(k.startswith("figure_") for k in r.artifacts)
+    with pytest.raises(ConfigError) as e:
+        wm.run(sc, figures=True)
+    assert e.value.key == "figures"

@@ -270,7 +270,8 @@ def _write(run_: Run, folder: OutputFolder, formats: tuple[str, ...], rate: floa
 def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoco", "both"] = "analytic",
         out: str | Path | OutputFolder | None = None, record: bool | str | Iterable[str] = False, *,
         log_rate_hz: float | None = None, if_exists: Literal["error", "replace", "new"] = "error",
-        progress: bool = False, controller: str | type | None = None, controller_params: dict | None = None) -> Run:
+        progress: bool = False, controller: str | type | None = None, controller_params: dict | None = None,
+        figures: bool = False) -> Run:
     """Run ``scenario`` closed loop and return its metrics and time series.
 
     Parameters
@@ -301,6 +302,10 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
     controller_params : dict, optional
         Keyword arguments of ``controller``'s constructor (``[controller.params]`` of a user's controller,
         ``[controller.<kind>]`` of a shipped one), validated like the file.
+    figures : bool
+        Also draw the paper's kind of figures (XY path, tracking errors, distance, voltages; every engine
+        that ran) into ``out/figures/`` (``figure_*`` artifacts). Needs ``out`` and matplotlib (without it:
+        a warning, no figures).
 
     Returns
     -------
@@ -337,6 +342,8 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
         folder.check()
     elif formats:
         raise ConfigError("recordings are files: give out=DIR as well", key="record")
+    elif figures:
+        raise ConfigError("figures are files: give out=DIR as well", key="figures")
     rate, rate_notes = None, []
     if formats or log_rate_hz is not None:  # a rate given is checked even when nothing is recorded
         rate, rate_notes = _log_rate(sc, log_rate_hz, sc.simulation["control_period_s"])
@@ -383,6 +390,14 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
                 r.out = folder.publish()
             else:
                 folder.abandon()
+    if figures and r.out is not None and not (r.interrupted or stopped_writing):
+        from wmr_mj.recording.figures import run_figures
+
+        drawn, note = run_figures(dict(r.timeseries), Path(r.out), sc.name)
+        r.artifacts.update({k: Path(v) for k, v in drawn.items()})
+        if note:
+            r.warnings.append(note)
+            warnings.warn(note, WmrWarning, stacklevel=2)
     if r.interrupted or stopped_writing:
         raise Interrupted(r)
     return r

@@ -178,18 +178,11 @@ def cmd_run(args) -> int:
     with _warnings_shown(args.json) as caught:
         try:
             r = run(sc, args.engine, out=folder, record=record, log_rate_hz=args.log_rate_hz,
-                    progress=progress_enabled(args))
+                    progress=progress_enabled(args), figures=not args.no_figures)
         except Interrupted as e:
             r, interrupted = e.run, True
         except ConfigError as e:
             raise e.relabelled(_CLI_KEYS[e.key]) if e.key in _CLI_KEYS else e
-    if r.out is not None and not interrupted and not args.no_figures:  # figures like the paper's beside the run's files (matplotlib)
-        from wmr_mj.recording.figures import run_figures
-
-        figures, note = run_figures(dict(r.timeseries), Path(r.out), sc.name)
-        r.artifacts.update({k: Path(v) for k, v in figures.items()})
-        if note:
-            print(f"note: {note}", file=sys.stderr)
     out = r.to_dict()
     out["warnings"] = caught
     if args.json:

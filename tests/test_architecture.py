@@ -23,7 +23,7 @@ LAYERS = {
     "wmr_mj.engines": 5,
     "wmr_mj.recording": 6,
     "wmr_mj.checks": 7,
-    "wmr_mj.campaign": 8, "wmr_mj.league": 8,
+    "wmr_mj.campaign": 8, "wmr_mj.league": 8.5,
     "wmr_mj.api": 9, "wmr_mj": 9,
     "wmr_mj.cli": 10,
 }

@@ -81,6 +81,14 @@ class Recording:
         """The engines the file holds, in the order they ran."""
         return list(self.series)
 
+    @property
+    def controllers(self) -> dict:
+        """Engine -> ``{"kind", "params"}`` of the controller that drove it (metadata ``controller_kind``,
+        ``controller_params``; empty for files written before they were recorded)."""
+        from wmr_mj.recording.controller_meta import controllers_in_metadata
+
+        return controllers_in_metadata(self.metadata)
+
     def __repr__(self) -> str:
         rows = ", ".join(f"{e}: {len(s)} rows" for e, s in self.series.items())
         return f"<Recording {self.path} ({rows}; {self.log_rate_hz or '?'} Hz)>"

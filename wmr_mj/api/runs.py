@@ -124,12 +124,16 @@ class Run:
         return self.metrics[self.engines[0]] if self.engine != "both" and self.engines else dict(self.metrics)
 
     def metrics_record(self) -> dict:
-        """The content of ``metrics.json``: ``scenario``, ``engine``, ``metrics``, ``paper``, ``warnings``, and
-        ``plant`` (which plant ran: its parameters, ground and timing; see ``ClosedLoopSetup.plant_description``)."""
+        """The content of ``metrics.json``: ``scenario``, ``engine``, ``metrics``, ``paper``, ``warnings``,
+        ``plant`` (which plant ran: its parameters, ground and timing; see ``ClosedLoopSetup.plant_description``)
+        and ``controller`` (``kind``, ``params``, ``certificate``: which controller ran, with what)."""
         rec = {"scenario": self.scenario.name, "engine": self.engine, "metrics": self._metrics_obj(),
                "paper": dict(self.paper), "warnings": list(self.warnings)}
         if self.setup is not None:
+            from wmr_mj.engines.run_extras import controller_record
+
             rec["plant"] = self.setup.plant_description()
+            rec["controller"] = controller_record(self.setup)
         return rec
 
     def table(self) -> list[tuple]:

@@ -216,6 +216,22 @@ class DaskRunner:
             for f in list(futures):
                 f.cancel()
 
+    def map_unordered(self, fn, items: list) -> Iterator[tuple[int, object]]:
+        """``fn(item)`` for every item, one task each (e.g. the league's entries); yields ``(index, result)`` as
+        the tasks finish. A task's exception is raised here; the tasks left are cancelled when the caller stops
+        (an exception, Ctrl-C)."""
+        from distributed import as_completed
+
+        stamp = f"{os.getpid()}-{time.time_ns()}"
+        futures = {self.client.submit(fn, it, key=f"wmr-mj-task-{stamp}-{i}", pure=False, retries=1): i
+                   for i, it in enumerate(items)}
+        try:
+            for fut in as_completed(list(futures)):
+                yield futures[fut], fut.result()
+        finally:
+            for f in futures:
+                f.cancel()
+
     def close(self) -> None:
         for obj in (self.client, self.cluster):
             if obj is not None:

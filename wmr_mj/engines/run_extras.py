@@ -21,7 +21,8 @@ from controllers import TrackingController
 
 from wmr_mj.engines.controller_driver import EngineLaw
 
-__all__ = ["run_extras", "motor_current_a", "controller_identity", "recorded_extras"]
+__all__ = ["run_extras", "motor_current_a", "controller_identity", "controller_certificate", "controller_record",
+           "recorded_extras"]
 
 
 def motor_current_a(plant, voltage: np.ndarray, q2dot: np.ndarray) -> np.ndarray:
@@ -42,6 +43,28 @@ def controller_identity(setup) -> tuple[str, dict]:
     except Exception:  # a user's params() that fails must not lose the run
         params = {}
     return kind, params
+
+
+def controller_certificate(setup) -> dict:
+    """The controller's stability certificate (JSON-able; ``{}`` without one, ``{"error": ...}`` when a user's
+    ``certificate()`` fails: that must not lose the run)."""
+    from wmr_mj.output import jsonable
+
+    cert = getattr(setup.controller, "certificate", None)
+    if cert is None:
+        return {}
+    try:
+        return jsonable(dict(cert()))
+    except Exception as e:  # noqa: BLE001 - a user's controller
+        return {"error": f"{type(e).__name__}: {e}"}
+
+
+def controller_record(setup) -> dict:
+    """``{"kind", "params", "certificate"}`` of the run's controller: what ``metrics.json`` records of it."""
+    from wmr_mj.output import jsonable
+
+    kind, params = controller_identity(setup)
+    return {"kind": kind, "params": jsonable(params), "certificate": controller_certificate(setup)}
 
 
 def run_extras(setup, law: EngineLaw, q2: np.ndarray, q2dot_true: np.ndarray, voltage: np.ndarray,

@@ -1,8 +1,10 @@
-"""``wmr-mj league SCENARIO... [--controllers a,b] [--engine analytic|mujoco|both] [--out DIR] [--json]``.
+"""``wmr-mj league SCENARIO... [--controllers a,b] [--engine analytic|mujoco|both] [--out DIR] [--workers N] [--json]``.
 
 Every controller on every scenario and engine; writes ``DIR/league.json`` (``{"results": [...]}``),
 ``DIR/league.md`` (a table per scenario), ``DIR/figures/<metric>.png`` and each run's ``metrics.json`` and
-recordings under ``DIR/runs/<scenario>/<controller>/``. ``--doc FILE`` runs the league of ``docs/league.md``
+recordings under ``DIR/runs/<scenario>/<controller>/``. ``--workers N`` runs the entries (a scenario and a
+controller each) on the campaign executor's Dask ``LocalCluster`` of N processes; 0, the default, one after
+another in this process (cheapest for small leagues: no cluster to start). ``--doc FILE`` runs the league of ``docs/league.md``
 (:data:`wmr_mj.league.doc.DOC_SCENARIOS`) and writes that document (``--force`` to replace it) or, with
 ``--check``, exits 1 when it differs from a fresh league.
 """
@@ -33,6 +35,9 @@ def add_league_parser(sub, add_set) -> None:
     p.add_argument("--force", action="store_true", help="write into a folder that holds files / replace --doc FILE")
     p.add_argument("--json", action="store_true", help="print one JSON object {\"results\": [...]}")
     p.add_argument("--no-recordings", action="store_true", help="do not write run.mcap / run.rrd of each run")
+    p.add_argument("--workers", type=int, default=0, metavar="N",
+                   help="run the entries on a Dask LocalCluster of N worker processes (the campaign executor; "
+                        "needs the campaign extra); 0 (default): one after another in this process")
     p.add_argument("--doc", metavar="FILE", help="run the league of docs/league.md and write FILE")
     p.add_argument("--check", action="store_true", help="with --doc: exit 1 when FILE differs from a fresh league")
     add_set(p)
@@ -74,10 +79,15 @@ def cmd_league(args) -> int:
 
     if args.check and not args.doc:
         raise ConfigError("--check: only with --doc FILE")
+    if args.workers < 0:
+        raise ConfigError(f"--workers: must be 0 (in this process) or a number of worker processes, got {args.workers}")
     kinds = _controllers(args.controllers)
     scenarios = _scenarios(args)
     if args.doc and not args.check and Path(args.doc).exists() and not args.force:
         raise ConfigError(f"--doc: {args.doc} exists; pass --force to replace it")
+    from wmr_mj.league.runner import league_entries
+
+    league_entries(scenarios, kinds, record=False)  # every controller's class found and checked before any folder
     out = None
     if not args.check:
         out = prepare_out_dir(args.out, "league", args.engine, args.force)
@@ -85,7 +95,7 @@ def cmd_league(args) -> int:
     interrupted = False
     try:
         rows = run_league(scenarios, kinds, out=out, record=not args.no_recordings and out is not None,
-                          progress=progress)
+                          progress=progress, workers=args.workers)
     except LeagueInterrupted as e:
         rows, interrupted = e.rows, True
     result = league_json(rows)

@@ -1,29 +1,39 @@
-"""Runs of the league: each scenario, each controller, each engine, one after another.
+"""Runs of the league: each scenario, each controller, each engine; one after another, or on the campaign
+executor's Dask cluster (:mod:`wmr_mj.league.parallel`, ``--workers N``).
 
 Every controller of a scenario gets the same scenario file with only ``[controller] kind`` changed, so the
 plant, the reference, the limits, the design and the sensors are the same for all. A scenario without a pose
 sensor is given odometry (what every real robot has; the controllers that do not read a pose are unaffected),
-so that the pose-aware controllers can run on it. Each entry's ``metrics.json`` and recordings are kept under
-``OUT/runs/<scenario>/<controller>/``, and ``OUT/runs/<scenario>/side_by_side.rrd`` holds every controller's robot
-of the scenario in one Rerun recording (entities ``<controller>_<engine>``). (The campaign executor of issue 10 is not in this tree: entries run one
-after another.)
+so that the pose-aware controllers can run on it. One *entry* is a scenario and a controller with all its
+engines (one task on a worker): its ``metrics.json`` and recordings are kept in its folder
+(``OUT/runs/<scenario>/<controller>/``), and ``OUT/runs/<scenario>/side_by_side.rrd`` holds every controller's
+robot of the scenario in one Rerun recording (entities ``<controller>_<engine>``, colours of
+:func:`wmr_mj.recording.style.engine_colour`). The rows are the same, in the same order, however the entries ran
+(only ``wall_time_s`` differs).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 from wmr_mj.engines import get_engine
 from wmr_mj.engines.metrics import run_metrics
+from wmr_mj.engines.run_extras import controller_certificate
 from wmr_mj.engines.setup import build_closed_loop
 from wmr_mj.output import ProgressBar, jsonable, write_json_atomic
 from wmr_mj.scenario import Scenario
 
-__all__ = ["LEAGUE_CONTROLLERS", "league_scenario", "run_league", "LeagueInterrupted"]
+__all__ = ["LEAGUE_CONTROLLERS", "LeagueEntry", "league_scenario", "league_entries", "run_entry", "run_league",
+           "LeagueInterrupted", "SIDE_BY_SIDE_NAME"]
 
 #: The shipped controllers, in the league's order.
 LEAGUE_CONTROLLERS = ("sqs", "sqs_pose", "lqr", "kanayama", "pid_wheels")
+#: File name of a scenario's side-by-side Rerun recording in the league's folder layout.
+SIDE_BY_SIDE_NAME = "side_by_side.rrd"
 
 
 class LeagueInterrupted(Exception):
@@ -42,73 +52,149 @@ def league_scenario(scenario: Scenario, kind: str) -> Scenario:
     return scenario.with_overrides(**over)
 
 
-def _certificate(setup) -> dict:
-    try:
-        return jsonable(setup.controller.certificate())
-    except Exception as e:  # a user's certificate() that fails must not lose the league
-        return {"error": f"{type(e).__name__}: {e}"}
+@dataclass
+class LeagueEntry:
+    """One scenario and one controller on its engines: a unit of work (pickled to a Dask worker).
+
+    Attributes
+    ----------
+    index : int
+        Place in the league's order (scenario, then controller).
+    scenario : Scenario
+        The league's scenario of this controller (:func:`league_scenario`).
+    kind : str
+    engines : tuple of str
+    dir : Path or None
+        Where its ``metrics.json`` and recordings go (``None``: nothing is written).
+    record, log_rate_hz
+        Write ``run.mcap`` and ``run.rrd`` (at ``log_rate_hz``, default the scenario's).
+    """
+
+    index: int
+    scenario: Scenario
+    kind: str
+    engines: tuple
+    dir: Path | None = None
+    record: bool = False
+    log_rate_hz: float | None = None
+
+
+def _league_dir(root: Path, scenario: str, kind: str) -> Path:
+    return root / "runs" / scenario / kind
+
+
+def _league_side(root: Path, scenario: str) -> Path:
+    return root / "runs" / scenario / SIDE_BY_SIDE_NAME
+
+
+def league_entries(scenarios: list[tuple[Scenario, list[str]]], controllers: list[str], out: Path | None = None,
+                   record: bool = True, log_rate_hz: float | None = None,
+                   entry_dir: Callable[[Path, str, str], Path] = _league_dir) -> list[LeagueEntry]:
+    """The entries of a league, in order; each controller's class is found and checked first (a bad kind, a
+    missing file, a class without the interface: :class:`~wmr_mj.errors.ConfigError` before anything runs)."""
+    from wmr_mj.engines.controller_factory import controller_class
+
+    out_entries = []
+    for sc, engines in scenarios:
+        for kind in controllers:
+            lsc = league_scenario(sc, kind)
+            controller_class(kind, lsc)
+            d = None if out is None else entry_dir(Path(out), sc.name, kind)
+            out_entries.append(LeagueEntry(len(out_entries), lsc, kind, tuple(engines), d, bool(record and d),
+                                           log_rate_hz))
+    return out_entries
+
+
+def run_entry(entry: LeagueEntry, progress: bool = False) -> dict:
+    """Run one entry (in this process or on a worker) and write its files.
+
+    Returns
+    -------
+    dict
+        ``rows`` (one per engine that ran: ``scenario``, ``description``, ``controller``, ``engine``, ``sensors``,
+        ``metrics``, ``certificate``, ``params``, ``dir``), ``series`` (engine -> TimeSeries, named
+        ``<controller>_<engine>`` for the side-by-side recording) and ``interrupted``.
+    """
+    sc = entry.scenario
+    setup = build_closed_loop(sc, emit_warnings=False)
+    cert = controller_certificate(setup)
+    series, rows, interrupted = {}, [], False
+    for engine in entry.engines:
+        bar = ProgressBar(f"{sc.name} / {entry.kind} / {engine}", progress)
+        t0 = time.perf_counter()
+        ts = get_engine(engine).run(setup, progress=bar)
+        metrics = run_metrics(ts, time.perf_counter() - t0)
+        series[engine] = ts
+        rows.append({"scenario": sc.name, "description": sc.description, "controller": entry.kind, "engine": engine,
+                     "sensors": sc.sensors.get("pose", "none"), "metrics": metrics, "certificate": cert,
+                     "params": jsonable(ts.info.get("extras", {}).get("controller_params", {})),
+                     "dir": str(entry.dir) if entry.dir is not None else None})
+        if ts.info.get("stop_reason") == "interrupted":
+            interrupted = True
+            break
+    if entry.dir is not None:
+        _write_entry(entry.dir, setup, series, rows, entry.record, entry.log_rate_hz)
+    renamed = {e: dataclasses.replace(ts, engine=f"{entry.kind}_{ts.engine}") for e, ts in series.items()}
+    return {"rows": rows, "series": renamed if entry.record else {}, "interrupted": interrupted}
 
 
 def run_league(scenarios: list[tuple[Scenario, list[str]]], controllers: list[str], out: Path | None = None,
-               record: bool = True, log_rate_hz: float | None = None, progress: bool = False) -> list[dict]:
+               record: bool = True, log_rate_hz: float | None = None, progress: bool = False, workers: int = 0,
+               entry_dir: Callable[[Path, str, str], Path] = _league_dir,
+               side_by_side: Callable[[Path, str], Path] = _league_side) -> list[dict]:
     """Run every controller on every ``(scenario, engines)``; one row per scenario, controller and engine.
 
-    Rows: ``scenario``, ``controller``, ``engine``, ``sensors`` (the pose sensor), ``metrics`` (the run metrics),
-    ``certificate`` (the controller's), ``params`` and ``dir`` (where its files are, with ``out``). Raises
-    :class:`LeagueInterrupted` on Ctrl-C with the rows so far (the interrupted run's included, incomplete).
+    ``workers`` 0 runs the entries one after another in this process; ``N > 0`` on an embedded Dask
+    ``LocalCluster`` of N worker processes (the campaign executor's, :class:`wmr_mj.campaign.executor.DaskRunner`).
+    ``entry_dir(out, scenario, controller)`` and ``side_by_side(out, scenario)`` place the files (default the
+    league's layout above). Raises :class:`LeagueInterrupted` on Ctrl-C with the rows so far (the interrupted
+    run's included, incomplete).
     """
-    rows: list[dict] = []
-    for sc, engines in scenarios:
-        frames: list = []
-        for kind in controllers:
-            lsc = league_scenario(sc, kind)
-            setup = build_closed_loop(lsc, emit_warnings=False)
-            cert = _certificate(setup)
-            series, interrupted = {}, False
-            entry_dir = None if out is None else Path(out) / "runs" / sc.name / kind
-            for engine in engines:
-                bar = ProgressBar(f"{sc.name} / {kind} / {engine}", progress)
-                t0 = time.perf_counter()
-                ts = get_engine(engine).run(setup, progress=bar)
-                metrics = run_metrics(ts, time.perf_counter() - t0)
-                series[engine] = ts
-                if out is not None and record:
-                    frames.append(_frames(setup, ts, kind, log_rate_hz))
-                rows.append({"scenario": sc.name, "description": sc.description, "controller": kind, "engine": engine,
-                             "sensors": lsc.sensors.get("pose", "none"), "metrics": metrics, "certificate": cert,
-                             "params": jsonable(ts.info.get("extras", {}).get("controller_params", {})),
-                             "dir": str(entry_dir) if entry_dir is not None else None})
-                if ts.info.get("stop_reason") == "interrupted":
-                    interrupted = True
-                    break
-            if entry_dir is not None:
-                _write_entry(entry_dir, setup, series, [r for r in rows if r["scenario"] == sc.name
-                                                        and r["controller"] == kind], record, log_rate_hz)
-            if interrupted:
-                raise LeagueInterrupted(rows)
-        if out is not None and record and frames:
-            _write_side_by_side(Path(out) / "runs" / sc.name / "side_by_side.rrd", setup, frames)
-    return rows
+    entries = league_entries(scenarios, controllers, out, record, log_rate_hz, entry_dir)
+    results: dict[int, dict] = {}
+    n = len(controllers)
+
+    def finish(index: int, res: dict) -> None:
+        results[index] = res
+        group = range(index - index % n, index - index % n + n)  # the entries of one scenario
+        if out is not None and record and all(i in results for i in group):
+            sc = entries[index].scenario
+            series = [ts for i in group for ts in results[i]["series"].values()]
+            _write_side_by_side(side_by_side(Path(out), sc.name), sc, series, log_rate_hz)
+            for i in group:
+                results[i]["series"] = {}  # written: free the memory
+
+    def rows() -> list[dict]:
+        return [r for i in sorted(results) for r in results[i]["rows"]]
+
+    if workers > 0:
+        from wmr_mj.league.parallel import run_entries_on_dask
+
+        try:
+            for index, res in run_entries_on_dask(run_entry, entries, workers, progress):
+                finish(index, res)
+        except KeyboardInterrupt:
+            raise LeagueInterrupted(rows()) from None
+    else:
+        for e in entries:
+            res = run_entry(e, progress)
+            finish(e.index, res)
+            if res["interrupted"]:
+                raise LeagueInterrupted(rows())
+    return rows()
 
 
-def _frames(setup, ts, kind: str, log_rate_hz):
-    """What the recordings log of the run (a :class:`~wmr_mj.recording.frames.LogPlan`), named
-    ``<controller>_<engine>``."""
-    import dataclasses
-
-    from wmr_mj.recording.frames import LogPlan
-    from wmr_mj.recording.writer import resolve_log_rate
-
-    return LogPlan(dataclasses.replace(ts, engine=f"{kind}_{ts.engine}"), resolve_log_rate(setup, log_rate_hz))
-
-
-def _write_side_by_side(path: Path, setup, plans: list) -> None:
+def _write_side_by_side(path: Path, scenario: Scenario, series: list, log_rate_hz) -> None:
+    """Every controller's robot of a scenario in one Rerun recording (a LogPlan per ``<controller>_<engine>``)."""
     from wmr_mj.plant.geometry import robot_geometry
+    from wmr_mj.recording.frames import DEFAULT_LOG_RATE_HZ, LogPlan
     from wmr_mj.recording.rerun_writer import write_rrd
 
-    plans = [p for p in plans if p.n_logged]
+    rate = float(scenario.recording.get("log_rate_hz", DEFAULT_LOG_RATE_HZ) if log_rate_hz is None else log_rate_hz)
+    plans = [p for p in (LogPlan(ts, rate) for ts in series) if p.n_logged]
     if plans:
-        write_rrd(path, plans, setup.params, robot_geometry(setup.scenario), setup.scenario.name)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_rrd(path, plans, scenario.robot, robot_geometry(scenario), scenario.name)
 
 
 def _write_entry(d: Path, setup, series: dict, rows: list[dict], record: bool, log_rate_hz) -> None:
@@ -116,7 +202,7 @@ def _write_entry(d: Path, setup, series: dict, rows: list[dict], record: bool, l
     write_json_atomic(d / "metrics.json", {
         "scenario": rows[0]["scenario"], "controller": rows[0]["controller"], "sensors": rows[0]["sensors"],
         "metrics": {r["engine"]: r["metrics"] for r in rows}, "certificate": rows[0]["certificate"],
-        "params": rows[0]["params"]})
+        "params": rows[0]["params"], "plant": setup.plant_description()})
     if record and series:
         from wmr_mj.recording.writer import write_run_recordings
 

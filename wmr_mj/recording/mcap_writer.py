@@ -7,7 +7,8 @@ listed in :mod:`wmr_mj.recording.mcap_channels`; Foxglove's 3D panel draws the r
 ``P/wmr/scene/trail`` (:mod:`wmr_mj.recording.foxglove_scene`).
 
 Metadata records: ``wmr_mj.run`` (scenario file text, rates, engines), ``wmr_mj.versions``,
-``wmr_mj.git``, ``wmr_mj.engine.<name>`` (completion, stop reason, metrics over all ticks) and,
+``wmr_mj.git``, ``wmr_mj.engine.<name>`` (completion, stop reason, metrics over all ticks, the controller's
+kind and parameters: :mod:`wmr_mj.recording.controller_meta`) and,
 written last, ``wmr_mj.recording`` (``complete``: whether every message was written). The
 compiled MJCF is attached as ``<engine>/compiled_model.xml`` when the engine reports it in
 ``TimeSeries.info["mjcf_xml"]``.
@@ -37,6 +38,7 @@ import numpy as np
 
 from wmr_mj.model.params import RobotParams
 from wmr_mj.plant.geometry import RobotGeometry
+from wmr_mj.recording.controller_meta import controller_of
 from wmr_mj.recording.foxglove_schemas import FOXGLOVE_SCHEMAS, schema_bytes
 from wmr_mj.recording.frames import LogPlan, frames_at
 from wmr_mj.recording.mcap_channels import EngineChannels, frame_prefix, topic_prefix
@@ -95,7 +97,15 @@ def _engine_metadata(plan: LogPlan, n_engines: int) -> dict[str, str]:
         "topic_prefix": topic_prefix(plan.engine, n_engines),
         "frame_prefix": frame_prefix(plan.engine, n_engines),
         "metrics_all_ticks": json.dumps(m),
+        **_controller_metadata(plan),
     }
+
+
+def _controller_metadata(plan: LogPlan) -> dict[str, str]:
+    """``controller_kind`` and ``controller_params`` (JSON) of the robot's run, when its engine said them."""
+    c = controller_of(plan.ts)
+    return {} if c is None else {"controller_kind": c[0],
+                                 "controller_params": json.dumps(c[1], sort_keys=True, default=str)}
 
 
 def write_mcap(path: Path, plans: list[LogPlan], params: RobotParams,

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from wmr_mj.engines.metrics import error_metrics
+from wmr_mj.recording.controller_meta import controllers_in_metadata
 from wmr_mj.errors import ConfigError
 
 __all__ = ["read_recording", "Recording", "ChannelInfo"]
@@ -68,6 +69,11 @@ class Recording:
     series : dict
         Engine -> ``{"t_s", "ex_m", "ey_m", "dist_m", "voltage_v" (n, 2), "rate_rad_s" (n, 2)}`` arrays.
     """
+
+    @property
+    def controllers(self) -> dict:
+        """Engine (robot) -> ``{"kind", "params"}`` of the controller that drove it, from the metadata."""
+        return controllers_in_metadata(self.metadata)
 
     path: Path
     profile: str = ""

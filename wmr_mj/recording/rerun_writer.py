@@ -36,7 +36,9 @@ others translucent with their outlines (blue), S of a ghost as a wire sphere, it
 The file is written as ``.run.partial.rrd`` and renamed to ``run.rrd`` once the stream is
 flushed and closed (in a ``finally`` block, so an interruption while sending leaves a readable
 file of what was sent); the recording property ``wmr_mj_recording`` holds ``complete``, false
-when sending was cut short.
+when sending was cut short. The property ``wmr_mj_controller`` says which controller drove each robot
+(``robot``, ``kind``, ``params`` as JSON: parallel lists), ``wmr_mj_run`` the scenario, the plant and the
+logging rate.
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ import rerun as rr
 
 from wmr_mj.model.params import RobotParams
 from wmr_mj.plant.geometry import Part, RobotGeometry
+from wmr_mj.recording.controller_meta import CONTROLLER_PROPERTY, controller_fields
 from wmr_mj.recording.terrain import TerrainDrawing, log_terrain_rerun
 from wmr_mj.recording.frames import LogFrames, LogPlan, bounds_xy, frames_at, pitch_quaternion, yaw_quaternion
 from wmr_mj.recording.rerun_blueprint import TIMELINE, application_id, blueprint
@@ -174,7 +177,8 @@ def _send_block(rec: rr.RecordingStream, fr: LogFrames, params: RobotParams, eng
 
 
 def write_rrd(path: Path, plans: list[LogPlan], params: RobotParams, geometry: RobotGeometry, scenario_name: str,
-              play_state: str | None = None, terrain: TerrainDrawing | None = None) -> Path:
+              play_state: str | None = None, terrain: TerrainDrawing | None = None,
+              properties: dict[str, dict] | None = None) -> Path:
     """Write the Rerun recording of one run, streaming.
 
     Parameters
@@ -193,6 +197,10 @@ def write_rrd(path: Path, plans: list[LogPlan], params: RobotParams, geometry: R
         panel; ``None`` leaves the viewer's default (play from the start).
     terrain : TerrainDrawing or None
         Rough ground and friction patches (``[terrain]``), drawn as static entities ``world/terrain/*``.
+    properties : dict or None
+        More recording properties: name -> ``{field: value}`` (e.g. ``wmr_mj_run``: the scenario and the plant).
+        The property ``wmr_mj_controller`` (each robot's controller kind and parameters) is always sent when the
+        runs say their controller (:mod:`wmr_mj.recording.controller_meta`).
 
     Returns
     -------
@@ -211,6 +219,11 @@ def write_rrd(path: Path, plans: list[LogPlan], params: RobotParams, geometry: R
         # the layout of this recording, active and default for its own application id
         rec.send_blueprint(blueprint(engines, (tuple(lo), tuple(hi)), play_state), make_active=True, make_default=True)
         rec.send_recording_name(f"{scenario_name} ({', '.join(engines)})")
+        ctrl = controller_fields(plans)
+        if ctrl["robot"]:
+            rec.send_property(CONTROLLER_PROPERTY, rr.AnyValues(**ctrl))
+        for name, fields in (properties or {}).items():
+            rec.send_property(name, rr.AnyValues(**fields))
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         rec.log("world/robot_geometry", rr.TextDocument(
             f"robot shapes from: {geometry.source}" + (f" ({geometry.note})" if geometry.note else "")), static=True)

@@ -33,8 +33,13 @@ def resolve_log_rate(setup: ClosedLoopSetup, log_rate_hz: float | None) -> float
 
 
 def run_metadata(setup: ClosedLoopSetup, engines: list[str], log_rate_hz: float) -> dict[str, str]:
-    """The ``wmr_mj.run`` metadata record: the scenario file's text and the run's settings (all strings)."""
+    """The ``wmr_mj.run`` metadata record: the scenario file's text, the run's settings, the plant and the controller
+    (``controller_kind``, ``controller_params`` as JSON), all strings."""
+    from wmr_mj.engines.run_extras import controller_identity
+    from wmr_mj.output import jsonable
+
     sc = setup.scenario
+    kind, params = controller_identity(setup)
     return {
         "scenario_name": sc.name,
         "scenario_path": str(sc.path) if sc.path else "",
@@ -48,6 +53,8 @@ def run_metadata(setup: ClosedLoopSetup, engines: list[str], log_rate_hz: float)
         "feedforward": str(sc.controller.get("feedforward", "")),
         "robot_params": json.dumps({k: float(v) for k, v in vars(sc.robot).items()}),
         "plant": json.dumps(setup.plant_description()),
+        "controller_kind": kind,
+        "controller_params": json.dumps(jsonable(params), sort_keys=True, default=str),
         "argv": json.dumps(sys.argv),
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
@@ -98,8 +105,10 @@ def write_run_recordings(setup: ClosedLoopSetup, series: dict[str, TimeSeries], 
         if rrd:
             from wmr_mj.recording.rerun_writer import RRD_NAME, write_rrd
 
+            props = {"wmr_mj_run": {"scenario_name": setup.scenario.name, "engines": ",".join(engines),
+                                    "log_rate_hz": float(rate), "plant": json.dumps(setup.plant_description())}}
             rrd_job = pool.submit(lambda: write_rrd(out_dir / RRD_NAME, plans, setup.params, geometry.result(),
-                                                    setup.scenario.name, terrain=terrain))
+                                                    setup.scenario.name, terrain=terrain, properties=props))
         if mcap:
             from wmr_mj.provenance import git_revision, package_versions
             from wmr_mj.recording.foxglove_layout import LAYOUT_NAME, write_layout

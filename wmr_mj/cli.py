@@ -169,6 +169,8 @@ def cmd_run(args) -> int:
     from wmr_mj.output import OutputFolder, default_run_dir, progress_enabled
 
     sc = _load(args)
+    if args.controllers is not None:
+        return _run_controllers(args, sc)
     if args.out:
         folder = OutputFolder(args.out, "replace" if args.force else "error", key="--out")
     else:  # a fresh folder of its own, even for two runs started in the same second
@@ -204,14 +206,42 @@ def cmd_run(args) -> int:
     return EXIT_DIVERGED if r.diverged else 0
 
 
-def _print_metrics_table(r) -> None:
-    sc = r.scenario
-    print(f"{sc.name}: model {sc.model_variant}, feedforward {sc.controller['feedforward']}")
-    print(f"{'metric':28s}" + "".join(f"{n:>14s}" for n in r.engines) + f"{'paper':>14s}")
+def _run_controllers(args, sc) -> int:
+    """``run --controllers a,b[,c]``: each controller's run of the scenario, their robots side by side in DIR/run.rrd."""
+    from wmr_mj.api.controller_runs import run_controllers
+    from wmr_mj.api.runs import Interrupted
+    from wmr_mj.output import OutputFolder, default_run_dir, progress_enabled
+
+    folder = (OutputFolder(args.out, "replace" if args.force else "error", key="--out") if args.out else
+              OutputFolder(default_run_dir(sc.name, args.engine), "new", key="--out"))
+    record = [f for f, off in (("mcap", args.no_mcap), ("rrd", args.no_rrd)) if not off]
+    try:
+        r = run_controllers(sc, args.controllers, args.engine, out=folder, record=record, log_rate_hz=args.log_rate_hz,
+                            progress=progress_enabled(args), figures=not args.no_figures)
+    except Interrupted as e:
+        r = e.run
+    except ConfigError as e:
+        raise e.relabelled({**_CLI_KEYS, "controllers": "--controllers"}.get(e.key, e.key)) if e.key else e
+    if args.json:
+        print(json.dumps(r.to_dict(), indent=2))
+    else:
+        print(f"{sc.name}: controllers {', '.join(r.controllers)} on {r.engine}")
+        _print_metrics_table(r, [h for h, _, _ in r.columns()])
+        for k, v in r.to_dict()["artifacts"].items():
+            print(f"{k}: {v}")
+    return EXIT_INTERRUPTED if r.interrupted else (EXIT_DIVERGED if r.diverged else 0)
+
+
+def _print_metrics_table(r, cols: list[str] | None = None) -> None:
+    """The metrics beside the paper's: a column per engine of a run (or per ``cols``, ``run --controllers``)."""
+    sc, w = r.scenario, max([14] + [len(h) + 2 for h in cols or []])
+    if cols is None:
+        print(f"{sc.name}: model {sc.model_variant}, feedforward {sc.controller['feedforward']}")
+    print(f"{'metric':28s}" + "".join(f"{n:>{w}s}" for n in cols or r.engines) + f"{'paper':>14s}")
     for label, _, ours, paper in r.table():
         pv = f"{paper:14.4g}" if paper is not None else f"{'-':>14s}"
-        print(f"{label:28s}" + "".join(f"{ours[n]:14.6g}" for n in r.engines) + pv)
-    for n, s in r.series.items():
+        print(f"{label:28s}" + "".join(f"{ours[n]:{w}.6g}" for n in cols or r.engines) + pv)
+    for n, s in getattr(r, "series", {}).items():
         if not s.completed:
             print(f"note: the {n} run stopped early ({s.stop_reason or 'unknown'})")
 
@@ -295,6 +325,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-rrd", action="store_true", help="do not write DIR/run.rrd")
     p.add_argument("--no-figures", action="store_true", help="do not draw DIR/figures/*.png (matplotlib)")
     p.add_argument("--log-rate-hz", type=float, default=None, help="recording rate (default from the scenario, 100 Hz)")
+    p.add_argument("--controllers", metavar="A,B,...", default=None, help="run with each controller kind; their "
+                   "robots side by side in DIR/run.rrd, each one's run in DIR/<kind>/")
     _add_set(p)
     p.set_defaults(func=cmd_run)
 

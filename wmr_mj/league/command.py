@@ -18,7 +18,7 @@ from pathlib import Path
 from wmr_mj.errors import ConfigError
 from wmr_mj.output import jsonable, prepare_out_dir, progress_enabled, write_json_atomic
 
-__all__ = ["add_league_parser", "cmd_league"]
+__all__ = ["add_league_parser", "cmd_league", "parse_controllers", "check_kinds"]
 
 EXIT_INTERRUPTED = 130
 
@@ -44,20 +44,35 @@ def add_league_parser(sub, add_set) -> None:
     p.set_defaults(func=cmd_league)
 
 
-def _controllers(text: str | None) -> list[str]:
+def parse_controllers(text: str | None) -> list[str]:
+    """The kinds of ``--controllers a,b,...`` (default: every shipped controller), checked by :func:`check_kinds`."""
     from wmr_mj.league.runner import LEAGUE_CONTROLLERS
-    from wmr_mj.scenario.controller_section import kind_form
 
     if text is None:
         return list(LEAGUE_CONTROLLERS)
-    kinds = [k.strip() for k in text.split(",") if k.strip()]
+    return check_kinds([k.strip() for k in text.split(",") if k.strip()], "--controllers")
+
+
+def check_kinds(kinds: list[str], key: str = "--controllers") -> list[str]:
+    """``kinds`` when each is a shipped name, ``module.path:ClassName`` or ``file:path.py:ClassName`` and none is
+    given twice; else a one-line :class:`~wmr_mj.errors.ConfigError` naming ``key``."""
+    from wmr_mj.league.runner import kind_label
+    from wmr_mj.scenario.controller_section import kind_form
+
+    kinds = [str(k) for k in kinds]
     if not kinds:
-        raise ConfigError("--controllers: give at least one controller kind")
+        raise ConfigError("give at least one controller kind", key=key)
+    seen: dict[str, str] = {}
     for k in kinds:
         try:
             kind_form(k)
         except ValueError as e:
-            raise ConfigError(f"--controllers: {e}") from None
+            raise ConfigError(str(e), key=key) from None
+        if kind_label(k) in seen:
+            raise ConfigError(f"{k!r} is given twice" if seen[kind_label(k)] == k else
+                              f"{k!r} and {seen[kind_label(k)]!r} would share the folder and robot name "
+                              f"{kind_label(k)!r}; give one of them", key=key)
+        seen[kind_label(k)] = k
     return kinds
 
 
@@ -81,13 +96,13 @@ def cmd_league(args) -> int:
         raise ConfigError("--check: only with --doc FILE")
     if args.workers < 0:
         raise ConfigError(f"--workers: must be 0 (in this process) or a number of worker processes, got {args.workers}")
-    kinds = _controllers(args.controllers)
+    kinds = parse_controllers(args.controllers)
     scenarios = _scenarios(args)
     if args.doc and not args.check and Path(args.doc).exists() and not args.force:
         raise ConfigError(f"--doc: {args.doc} exists; pass --force to replace it")
     from wmr_mj.league.runner import league_entries
 
-    league_entries(scenarios, kinds, record=False)  # every controller's class found and checked before any folder
+    league_entries(scenarios, kinds)  # every controller's class found and checked before any folder
     out = None
     if not args.check:
         out = prepare_out_dir(args.out, "league", args.engine, args.force)

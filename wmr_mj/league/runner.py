@@ -15,6 +15,7 @@ robot of the scenario in one Rerun recording (entities ``<controller>_<engine>``
 from __future__ import annotations
 
 import dataclasses
+import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,7 +29,7 @@ from wmr_mj.output import ProgressBar, jsonable, write_json_atomic
 from wmr_mj.scenario import Scenario
 
 __all__ = ["LEAGUE_CONTROLLERS", "LeagueEntry", "league_scenario", "league_entries", "run_entry", "run_league",
-           "LeagueInterrupted", "SIDE_BY_SIDE_NAME"]
+           "LeagueInterrupted", "SIDE_BY_SIDE_NAME", "kind_label"]
 
 #: The shipped controllers, in the league's order.
 LEAGUE_CONTROLLERS = ("sqs", "sqs_pose", "lqr", "kanayama", "pid_wheels")
@@ -42,6 +43,13 @@ class LeagueInterrupted(Exception):
     def __init__(self, rows):
         super().__init__("interrupted")
         self.rows = rows
+
+
+def kind_label(kind: str) -> str:
+    """A controller kind as a folder name and a Rerun entity name: a shipped kind as it is, a user's
+    (``module.path:Class``, ``file:path/c.py:Class``) with every character but letters, digits, ``.``, ``-`` and
+    ``_`` replaced by ``_``."""
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", kind)
 
 
 def league_scenario(scenario: Scenario, kind: str) -> Scenario:
@@ -66,8 +74,10 @@ class LeagueEntry:
     engines : tuple of str
     dir : Path or None
         Where its ``metrics.json`` and recordings go (``None``: nothing is written).
-    record, log_rate_hz
-        Write ``run.mcap`` and ``run.rrd`` (at ``log_rate_hz``, default the scenario's).
+    formats : tuple of str
+        The recordings to write there: ``"mcap"`` (``run.mcap``), ``"rrd"`` (``run.rrd``).
+    log_rate_hz : float or None
+        Their rate [Hz] (default the scenario's).
     """
 
     index: int
@@ -75,12 +85,12 @@ class LeagueEntry:
     kind: str
     engines: tuple
     dir: Path | None = None
-    record: bool = False
+    formats: tuple = ()
     log_rate_hz: float | None = None
 
 
 def _league_dir(root: Path, scenario: str, kind: str) -> Path:
-    return root / "runs" / scenario / kind
+    return root / "runs" / scenario / kind_label(kind)
 
 
 def _league_side(root: Path, scenario: str) -> Path:
@@ -88,7 +98,7 @@ def _league_side(root: Path, scenario: str) -> Path:
 
 
 def league_entries(scenarios: list[tuple[Scenario, list[str]]], controllers: list[str], out: Path | None = None,
-                   record: bool = True, log_rate_hz: float | None = None,
+                   formats: tuple = ("mcap", "rrd"), log_rate_hz: float | None = None,
                    entry_dir: Callable[[Path, str, str], Path] = _league_dir) -> list[LeagueEntry]:
     """The entries of a league, in order; each controller's class is found and checked first (a bad kind, a
     missing file, a class without the interface: :class:`~wmr_mj.errors.ConfigError` before anything runs)."""
@@ -100,8 +110,8 @@ def league_entries(scenarios: list[tuple[Scenario, list[str]]], controllers: lis
             lsc = league_scenario(sc, kind)
             controller_class(kind, lsc)
             d = None if out is None else entry_dir(Path(out), sc.name, kind)
-            out_entries.append(LeagueEntry(len(out_entries), lsc, kind, tuple(engines), d, bool(record and d),
-                                           log_rate_hz))
+            out_entries.append(LeagueEntry(len(out_entries), lsc, kind, tuple(engines), d,
+                                           tuple(formats) if d is not None else (), log_rate_hz))
     return out_entries
 
 
@@ -112,7 +122,7 @@ def run_entry(entry: LeagueEntry, progress: bool = False) -> dict:
     -------
     dict
         ``rows`` (one per engine that ran: ``scenario``, ``description``, ``controller``, ``engine``, ``sensors``,
-        ``metrics``, ``certificate``, ``params``, ``dir``), ``series`` (engine -> TimeSeries, named
+        ``metrics``, ``certificate``, ``params``, ``dir``, ``stop_reason``), ``series`` (engine -> TimeSeries, named
         ``<controller>_<engine>`` for the side-by-side recording) and ``interrupted``.
     """
     sc = entry.scenario
@@ -128,36 +138,39 @@ def run_entry(entry: LeagueEntry, progress: bool = False) -> dict:
         rows.append({"scenario": sc.name, "description": sc.description, "controller": entry.kind, "engine": engine,
                      "sensors": sc.sensors.get("pose", "none"), "metrics": metrics, "certificate": cert,
                      "params": jsonable(ts.info.get("extras", {}).get("controller_params", {})),
-                     "dir": str(entry.dir) if entry.dir is not None else None})
+                     "dir": str(entry.dir) if entry.dir is not None else None,
+                     "stop_reason": str(ts.info.get("stop_reason", "") or "")})
         if ts.info.get("stop_reason") == "interrupted":
             interrupted = True
             break
     if entry.dir is not None:
-        _write_entry(entry.dir, setup, series, rows, entry.record, entry.log_rate_hz)
-    renamed = {e: dataclasses.replace(ts, engine=f"{entry.kind}_{ts.engine}") for e, ts in series.items()}
-    return {"rows": rows, "series": renamed if entry.record else {}, "interrupted": interrupted}
+        _write_entry(entry.dir, setup, series, rows, entry.formats, entry.log_rate_hz)
+    renamed = {e: dataclasses.replace(ts, engine=f"{kind_label(entry.kind)}_{ts.engine}") for e, ts in series.items()}
+    return {"rows": rows, "series": renamed if "rrd" in entry.formats else {}, "interrupted": interrupted}
 
 
 def run_league(scenarios: list[tuple[Scenario, list[str]]], controllers: list[str], out: Path | None = None,
-               record: bool = True, log_rate_hz: float | None = None, progress: bool = False, workers: int = 0,
+               record: bool | tuple = True, log_rate_hz: float | None = None, progress: bool = False, workers: int = 0,
                entry_dir: Callable[[Path, str, str], Path] = _league_dir,
                side_by_side: Callable[[Path, str], Path] = _league_side) -> list[dict]:
     """Run every controller on every ``(scenario, engines)``; one row per scenario, controller and engine.
 
-    ``workers`` 0 runs the entries one after another in this process; ``N > 0`` on an embedded Dask
+    ``record``: write each entry's recordings (``True``: ``run.mcap`` and ``run.rrd``; or a tuple of some of
+    ``"mcap"``, ``"rrd"``) and, with ``"rrd"``, the side-by-side recording of each scenario. ``workers`` 0 runs the entries one after another in this process; ``N > 0`` on an embedded Dask
     ``LocalCluster`` of N worker processes (the campaign executor's, :class:`wmr_mj.campaign.executor.DaskRunner`).
     ``entry_dir(out, scenario, controller)`` and ``side_by_side(out, scenario)`` place the files (default the
     league's layout above). Raises :class:`LeagueInterrupted` on Ctrl-C with the rows so far (the interrupted
     run's included, incomplete).
     """
-    entries = league_entries(scenarios, controllers, out, record, log_rate_hz, entry_dir)
+    formats = ("mcap", "rrd") if record is True else tuple(record or ())
+    entries = league_entries(scenarios, controllers, out, formats, log_rate_hz, entry_dir)
     results: dict[int, dict] = {}
     n = len(controllers)
 
     def finish(index: int, res: dict) -> None:
         results[index] = res
         group = range(index - index % n, index - index % n + n)  # the entries of one scenario
-        if out is not None and record and all(i in results for i in group):
+        if out is not None and "rrd" in formats and all(i in results for i in group):
             sc = entries[index].scenario
             series = [ts for i in group for ts in results[i]["series"].values()]
             _write_side_by_side(side_by_side(Path(out), sc.name), sc, series, log_rate_hz)
@@ -197,13 +210,13 @@ def _write_side_by_side(path: Path, scenario: Scenario, series: list, log_rate_h
         write_rrd(path, plans, scenario.robot, robot_geometry(scenario), scenario.name)
 
 
-def _write_entry(d: Path, setup, series: dict, rows: list[dict], record: bool, log_rate_hz) -> None:
+def _write_entry(d: Path, setup, series: dict, rows: list[dict], formats: tuple, log_rate_hz) -> None:
     d.mkdir(parents=True, exist_ok=True)
     write_json_atomic(d / "metrics.json", {
         "scenario": rows[0]["scenario"], "controller": rows[0]["controller"], "sensors": rows[0]["sensors"],
         "metrics": {r["engine"]: r["metrics"] for r in rows}, "certificate": rows[0]["certificate"],
         "params": rows[0]["params"], "plant": setup.plant_description()})
-    if record and series:
+    if formats and series:
         from wmr_mj.recording.writer import write_run_recordings
 
-        write_run_recordings(setup, series, d, mcap=True, rrd=True, log_rate_hz=log_rate_hz)
+        write_run_recordings(setup, series, d, mcap="mcap" in formats, rrd="rrd" in formats, log_rate_hz=log_rate_hz)

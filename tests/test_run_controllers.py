@@ -119,3 +119,18 @@ def test_bad_controllers_are_one_line_errors_with_exit_2_and_no_folder(tmp_path,
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("wmr-mj: error: ") and needle in err[0], err
     assert not out.exists()
+
+
+def test_a_diverged_controller_exits_3_with_a_warning_and_keeps_the_others(tmp_path, capsys):
+    """At a 5 ms control period the SQS gain's fast mode is beyond the hold (docs/control-rate.md): it diverges,
+    the wheel PID tracks; both results are kept."""
+    out = tmp_path / "d"
+    assert main(["run", "paper_circle", "--controllers", "sqs,pid_wheels", "--out", str(out), "--json", "--no-figures",
+                 "--set", "simulation.control_period_s=0.005", "--set", "simulation.duration_s=2"]) == 3
+    cap = capsys.readouterr()
+    js = json.loads(cap.out)
+    assert not js["metrics"]["sqs"]["completed"] and js["metrics"]["pid_wheels"]["completed"]
+    assert js["metrics"]["pid_wheels"]["max_dist_m"] < 1e-3 < js["metrics"]["sqs"]["max_dist_m"]
+    assert len(js["warnings"]) == 1 and js["warnings"][0].startswith("the sqs run on analytic diverged at t = ")
+    assert json.loads((out / "metrics.json").read_text())["warnings"] == js["warnings"]
+    assert (out / "run.rrd").is_file() and (out / "sqs" / "run.mcap").is_file()

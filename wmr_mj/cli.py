@@ -215,13 +215,14 @@ def _run_controllers(args, sc) -> int:
     folder = (OutputFolder(args.out, "replace" if args.force else "error", key="--out") if args.out else
               OutputFolder(default_run_dir(sc.name, args.engine), "new", key="--out"))
     record = [f for f, off in (("mcap", args.no_mcap), ("rrd", args.no_rrd)) if not off]
-    try:
-        r = run_controllers(sc, args.controllers, args.engine, out=folder, record=record, log_rate_hz=args.log_rate_hz,
-                            progress=progress_enabled(args), figures=not args.no_figures)
-    except Interrupted as e:
-        r = e.run
-    except ConfigError as e:
-        raise e.relabelled({**_CLI_KEYS, "controllers": "--controllers"}.get(e.key, e.key)) if e.key else e
+    with _warnings_shown(args.json):  # a diverged run: warning lines on stderr (and in the JSON's warnings)
+        try:
+            r = run_controllers(sc, args.controllers, args.engine, out=folder, record=record,
+                                log_rate_hz=args.log_rate_hz, progress=progress_enabled(args), figures=not args.no_figures)
+        except Interrupted as e:
+            r = e.run
+        except ConfigError as e:
+            raise e.relabelled({**_CLI_KEYS, "controllers": "--controllers"}.get(e.key, e.key)) if e.key else e
     if args.json:
         print(json.dumps(r.to_dict(), indent=2))
     else:

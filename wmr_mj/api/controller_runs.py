@@ -16,12 +16,14 @@ pose sensor gets odometry, which the controllers that read no pose ignore). With
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Literal
 
 from wmr_mj.api.runs import Interrupted, _engine_list, _formats, _log_rate
 from wmr_mj.api.scenarios import ScenarioLike, as_scenario
+from wmr_mj.errors import WmrWarning
 from wmr_mj.output import OutputFolder
 from wmr_mj.scenario import Scenario
 
@@ -51,6 +53,8 @@ class ControllerRuns:
         ``metrics``, ``rrd`` (the side-by-side recording) and ``<controller>`` (its folder) -> path.
     out : Path or None
     interrupted : bool
+    warnings : list of str
+        Every warning the runs issued (as :class:`~wmr_mj.WmrWarning`): a diverged run.
     """
 
     scenario: Scenario
@@ -62,6 +66,7 @@ class ControllerRuns:
     artifacts: dict = field(default_factory=dict)
     out: Path | None = None
     interrupted: bool = False
+    warnings: list = field(default_factory=list)
 
     @property
     def metrics(self) -> dict:
@@ -87,7 +92,8 @@ class ControllerRuns:
 
         return jsonable({"scenario": self.scenario.name, "engine": self.engine, "controllers": list(self.controllers),
                          "metrics": self._metrics_obj(), "results": league_json(self.rows)["results"],
-                         "artifacts": {k: str(v) for k, v in self.artifacts.items()}, "warnings": []})
+                         "artifacts": {k: str(v) for k, v in self.artifacts.items()},
+                         "warnings": list(self.warnings)})
 
     def columns(self) -> list[tuple[str, str, str]]:
         """``(heading, controller, engine)`` of each column of the metrics table."""
@@ -154,6 +160,10 @@ def run_controllers(scenario: ScenarioLike | None, controllers: Iterable[str] | 
             folder.abandon()
         raise
     res = ControllerRuns(sc, engine, engines, kinds, rows, paper, interrupted=interrupted)
+    for c, e in res.diverged:
+        res.warnings.append(f"the {c} run on {e} diverged at t = {res.metrics[c][e]['sim_time_s']:.4g} s (metrics and "
+                            f"recordings cover what ran)")
+        warnings.warn(res.warnings[-1], WmrWarning, stacklevel=2)
     if folder is not None:
         for r in rows:  # where each controller's files are once the folder is published
             if r.get("dir"):

@@ -141,10 +141,12 @@ def run_controllers(scenario: ScenarioLike | None, controllers: Iterable[str] | 
         folder.check()
     elif formats:
         raise ConfigError("recordings are files: give out=DIR as well", key="record")
-    rate = None
+    rate, notes = None, []
     if formats or log_rate_hz is not None:
-        rate, _ = _log_rate(sc, log_rate_hz, sc.simulation["control_period_s"])
-        rate = rate if formats else None
+        rate, notes = _log_rate(sc, log_rate_hz, sc.simulation["control_period_s"])
+        rate, notes = (rate, notes) if formats else (None, [])
+    for m in notes:  # a rate above the control rate: every tick is logged
+        warnings.warn(m, WmrWarning, stacklevel=2)
     league_entries([(sc, engines)], kinds)  # every controller's class found and checked before any folder
     paper = {k: sc.paper[k] for k in ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m") if k in sc.paper}
     root = None if folder is None else folder.claim()
@@ -159,7 +161,7 @@ def run_controllers(scenario: ScenarioLike | None, controllers: Iterable[str] | 
         if folder is not None:
             folder.abandon()
         raise
-    res = ControllerRuns(sc, engine, engines, kinds, rows, paper, interrupted=interrupted)
+    res = ControllerRuns(sc, engine, engines, kinds, rows, paper, interrupted=interrupted, warnings=list(notes))
     for c, e in res.diverged:
         res.warnings.append(f"the {c} run on {e} diverged at t = {res.metrics[c][e]['sim_time_s']:.4g} s (metrics and "
                             f"recordings cover what ran)")

@@ -131,20 +131,17 @@ def _entries(scenarios, engine, overrides) -> list:
 
 
 def _kinds(controllers) -> list[str]:
+    from wmr_mj.league.command import check_kinds
     from wmr_mj.league.runner import LEAGUE_CONTROLLERS
-    from wmr_mj.scenario.controller_section import kind_form
 
     if controllers is None:
         return list(LEAGUE_CONTROLLERS)
     kinds = [controllers] if isinstance(controllers, str) else list(controllers)
-    if not kinds:
-        raise ConfigError("give at least one controller kind", key="controllers")
-    for k in kinds:
-        try:
-            kind_form(k) if isinstance(k, str) else kind_form(repr(k))
-        except ValueError as e:
-            raise ConfigError(str(e), key="controllers") from None
-    return kinds
+    if any(not isinstance(k, str) for k in kinds):
+        bad = next(k for k in kinds if not isinstance(k, str))
+        raise ConfigError(f"controller kinds are strings (a shipped name, 'module.path:ClassName' or "
+                          f"'file:path.py:ClassName'), got {bad!r}", key="controllers")
+    return check_kinds(kinds, "controllers")
 
 
 def _write(lg: League, d: Path) -> None:
@@ -162,7 +159,7 @@ def _write(lg: League, d: Path) -> None:
 def league(scenarios: ScenarioLike | Iterable, controllers: Iterable[str] | None = None,
            engine: Literal["analytic", "mujoco", "both"] = "analytic", out=None, *,
            overrides: dict | None = None, record: bool = False, if_exists: Literal["error", "replace", "new"] = "error",
-           progress: bool = False) -> League:
+           progress: bool = False, workers: int = 0) -> League:
     """Run every controller on every scenario and engine: the same plant, reference, limits, design and sensors
     for all (a scenario without a pose sensor gets odometry, so that the pose-aware controllers can run).
 
@@ -189,6 +186,9 @@ def league(scenarios: ScenarioLike | Iterable, controllers: Iterable[str] | None
         When ``out`` holds files: refuse, replace them by this league's, or write to ``out-2``, ...
     progress : bool
         Draw a progress bar per entry on stderr.
+    workers : int
+        0 (default): the entries one after another in this process; N: on the campaign executor's embedded Dask
+        cluster of N worker processes (the same rows; needs the ``campaign`` extra).
 
     Returns
     -------
@@ -213,6 +213,9 @@ def league(scenarios: ScenarioLike | Iterable, controllers: Iterable[str] | None
 
     kinds = _kinds(controllers)
     entries = _entries(scenarios, engine, overrides)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
+        raise ConfigError(f"must be 0 (in this process) or a number of worker processes, got {workers!r}",
+                          key="workers")
     if record and out is None:
         raise ConfigError("recordings are files: give out=DIR as well", key="record")
     folder = None
@@ -224,7 +227,7 @@ def league(scenarios: ScenarioLike | Iterable, controllers: Iterable[str] | None
     d = folder.claim() if folder is not None else None
     interrupted = False
     try:
-        rows = run_league(entries, kinds, out=d, record=bool(record), progress=progress)
+        rows = run_league(entries, kinds, out=d, record=bool(record), progress=progress, workers=workers)
     except LeagueInterrupted as e:
         rows, interrupted = e.rows, True
     except BaseException:

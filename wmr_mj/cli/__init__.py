@@ -16,7 +16,6 @@ import sys
 import threading
 import warnings
 from contextlib import contextmanager
-from pathlib import Path
 
 import numpy as np
 
@@ -165,48 +164,10 @@ def _print_lmi(lm: dict) -> None:
 
 # ------------------------------------------------------------------ run
 def cmd_run(args) -> int:
-    from wmr_mj.api import Interrupted, run
-    from wmr_mj.output import OutputFolder, default_run_dir, progress_enabled
+    """``wmr-mj run`` (:mod:`wmr_mj.cli.runs`)."""
+    from wmr_mj.cli.runs import cmd_run as impl
 
-    sc = _load(args)
-    if args.out:
-        folder = OutputFolder(args.out, "replace" if args.force else "error", key="--out")
-    else:  # a fresh folder of its own, even for two runs started in the same second
-        folder = OutputFolder(default_run_dir(sc.name, args.engine), "new", key="--out")
-    record = [f for f, off in (("mcap", args.no_mcap), ("rrd", args.no_rrd)) if not off]
-    interrupted = False
-    with _warnings_shown(args.json) as caught:
-        try:
-            r = run(sc, args.engine, out=folder, record=record, log_rate_hz=args.log_rate_hz,
-                    progress=progress_enabled(args), figures=not args.no_figures)
-        except Interrupted as e:
-            r, interrupted = e.run, True
-        except ConfigError as e:
-            raise e.relabelled(_CLI_KEYS[e.key]) if e.key in _CLI_KEYS else e
-    out = r.to_dict()
-    out["warnings"] = caught
-    if args.json:
-        print(json.dumps(out, indent=2))
-    else:
-        _print_metrics_table(r)
-        w = max((len(k) for k in out["artifacts"]), default=0)
-        for k, v in out["artifacts"].items():
-            print(f"{k:>{w}s}: {v}")
-    if interrupted:
-        return EXIT_INTERRUPTED
-    return EXIT_DIVERGED if r.diverged else 0
-
-
-def _print_metrics_table(r) -> None:
-    sc = r.scenario
-    print(f"{sc.name}: model {sc.model_variant}, feedforward {sc.controller['feedforward']}")
-    print(f"{'metric':28s}" + "".join(f"{n:>14s}" for n in r.engines) + f"{'paper':>14s}")
-    for label, _, ours, paper in r.table():
-        pv = f"{paper:14.4g}" if paper is not None else f"{'-':>14s}"
-        print(f"{label:28s}" + "".join(f"{ours[n]:14.6g}" for n in r.engines) + pv)
-    for n, s in r.series.items():
-        if not s.completed:
-            print(f"note: the {n} run stopped early ({s.stop_reason or 'unknown'})")
+    return impl(args)
 
 
 # ------------------------------------------------------------------ inspect
@@ -299,6 +260,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-rrd", action="store_true", help="do not write DIR/run.rrd")
     p.add_argument("--no-figures", action="store_true", help="do not draw DIR/figures/*.png (matplotlib)")
     p.add_argument("--log-rate-hz", type=float, default=None, help="recording rate (default from the scenario, 100 Hz)")
+    p.add_argument("--controllers", metavar="A,B,...", default=None, help="run with each controller kind; their "
+                   "robots side by side in DIR/run.rrd, each one's run in DIR/<kind>/")
     _add_set(p)
     p.set_defaults(func=cmd_run)
 

@@ -18,7 +18,7 @@ EXIT_INTERRUPTED = 130
 _SWEEP_KEYS = {"out": "--out", "workers": "--workers", "scheduler": "--scheduler", "resume": "--resume",
                "campaign": "CAMPAIGN", "report": "--no-report"}
 _LEAGUE_KEYS = {"out": "--out", "controllers": "--controllers", "scenarios": "SCENARIO", "engine": "--engine",
-                "record": "--no-recordings"}
+                "record": "--no-recordings", "workers": "--workers"}
 
 
 def _relabelled(e: ConfigError, keys: dict) -> ConfigError:
@@ -93,7 +93,7 @@ def cmd_league(args) -> int:
     interrupted = False
     try:
         lg = league(scenarios, kinds, args.engine, out, record=not args.no_recordings and out is not None,
-                    progress=progress_enabled(args))
+                    progress=progress_enabled(args), workers=args.workers)
     except Interrupted as e:
         lg, interrupted = e.result, True
     except ConfigError as e:

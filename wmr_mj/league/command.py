@@ -1,17 +1,20 @@
-"""The parser of ``wmr-mj league SCENARIO... [--controllers a,b] [--engine analytic|mujoco|both] [--out DIR] [--json]``
-(the command itself is :mod:`wmr_mj.cli.campaigns`, over ``wmr_mj.league``).
+"""The parser of ``wmr-mj league SCENARIO... [--controllers a,b] [--engine analytic|mujoco|both] [--out DIR] [--workers N]
+[--json]`` and the check of controller kinds (the command itself is :mod:`wmr_mj.cli.campaigns`, over ``wmr_mj.api``).
 
 Every controller on every scenario and engine; writes ``DIR/league.json`` (``{"results": [...]}``),
 ``DIR/league.md`` (a table per scenario), ``DIR/figures/<metric>.png`` and each run's ``metrics.json`` and
-recordings under ``DIR/runs/<scenario>/<controller>/``. ``--doc FILE`` runs the league of ``docs/league.md``
+recordings under ``DIR/runs/<scenario>/<controller>/``. ``--workers N`` runs the entries (a scenario and a
+controller each) on the campaign executor's Dask ``LocalCluster`` of N processes; 0, the default, one after
+another in this process (cheapest for small leagues: no cluster to start). ``--doc FILE`` runs the league of ``docs/league.md``
 (:data:`wmr_mj.league.doc.DOC_SCENARIOS`) and writes that document (``--force`` to replace it) or, with
 ``--check``, exits 1 when it differs from a fresh league.
 """
 
 from __future__ import annotations
 
+from wmr_mj.errors import ConfigError
 
-__all__ = ["add_league_parser"]
+__all__ = ["add_league_parser", "parse_controllers", "check_kinds"]
 
 
 def add_league_parser(sub, add_set, func) -> None:
@@ -26,7 +29,42 @@ def add_league_parser(sub, add_set, func) -> None:
     p.add_argument("--force", action="store_true", help="write into a folder that holds files / replace --doc FILE")
     p.add_argument("--json", action="store_true", help="print one JSON object {\"results\": [...]}")
     p.add_argument("--no-recordings", action="store_true", help="do not write run.mcap / run.rrd of each run")
+    p.add_argument("--workers", type=int, default=0, metavar="N",
+                   help="run the entries on a Dask LocalCluster of N worker processes (the campaign executor; "
+                        "needs the campaign extra); 0 (default): one after another in this process")
     p.add_argument("--doc", metavar="FILE", help="run the league of docs/league.md and write FILE")
     p.add_argument("--check", action="store_true", help="with --doc: exit 1 when FILE differs from a fresh league")
     add_set(p)
     p.set_defaults(func=func)
+
+
+def parse_controllers(text: str | None) -> list[str]:
+    """The kinds of ``--controllers a,b,...`` (default: every shipped controller), checked by :func:`check_kinds`."""
+    from wmr_mj.league.runner import LEAGUE_CONTROLLERS
+
+    if text is None:
+        return list(LEAGUE_CONTROLLERS)
+    return check_kinds([k.strip() for k in text.split(",") if k.strip()], "--controllers")
+
+
+def check_kinds(kinds: list[str], key: str = "--controllers") -> list[str]:
+    """``kinds`` when each is a shipped name, ``module.path:ClassName`` or ``file:path.py:ClassName`` and none is
+    given twice; else a one-line :class:`~wmr_mj.errors.ConfigError` naming ``key``."""
+    from wmr_mj.league.runner import kind_label
+    from wmr_mj.scenario.controller_section import kind_form
+
+    kinds = [str(k) for k in kinds]
+    if not kinds:
+        raise ConfigError("give at least one controller kind", key=key)
+    seen: dict[str, str] = {}
+    for k in kinds:
+        try:
+            kind_form(k)
+        except ValueError as e:
+            raise ConfigError(str(e), key=key) from None
+        if kind_label(k) in seen:
+            raise ConfigError(f"{k!r} is given twice" if seen[kind_label(k)] == k else
+                              f"{k!r} and {seen[kind_label(k)]!r} would share the folder and robot name "
+                              f"{kind_label(k)!r}; give one of them", key=key)
+        seen[kind_label(k)] = k
+    return kinds

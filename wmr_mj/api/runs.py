@@ -36,19 +36,22 @@ METRIC_ROWS = (("max |x error| [m]", "max_abs_ex_m"), ("max |y error| [m]", "max
 
 
 class Interrupted(KeyboardInterrupt):
-    """A run stopped by Ctrl-C (or, on the command line, SIGTERM/SIGHUP) after its engines started.
+    """A run, a sweep or a league stopped by Ctrl-C (or, on the command line, SIGTERM/SIGHUP) after it started.
 
-    Everything of what ran was written first (metrics, recordings) when ``out`` was given.
+    Everything of what ran was written first (metrics, recordings, finished rows) when ``out`` was given.
 
     Attributes
     ----------
-    run : Run
-        The partial run (``run.completed`` is false).
+    result : Run, Sweep or League
+        The partial result (``result.completed`` or ``result.complete`` is false).
+    run : Run, Sweep or League
+        The same object (the name from when only runs could be interrupted).
     """
 
-    def __init__(self, run: "Run"):
-        super().__init__("run interrupted")
-        self.run = run
+    def __init__(self, result):
+        super().__init__(f"{type(result).__name__.lower()} interrupted")
+        self.result = result
+        self.run = result
 
 
 @dataclass
@@ -124,12 +127,16 @@ class Run:
         return self.metrics[self.engines[0]] if self.engine != "both" and self.engines else dict(self.metrics)
 
     def metrics_record(self) -> dict:
-        """The content of ``metrics.json``: ``scenario``, ``engine``, ``metrics``, ``paper``, ``warnings``, and
-        ``plant`` (which plant ran: its parameters, ground and timing; see ``ClosedLoopSetup.plant_description``)."""
+        """The content of ``metrics.json``: ``scenario``, ``engine``, ``metrics``, ``paper``, ``warnings``,
+        ``plant`` (which plant ran: its parameters, ground and timing; see ``ClosedLoopSetup.plant_description``)
+        and ``controller`` (``kind``, ``params``, ``certificate``: which controller ran, with what)."""
         rec = {"scenario": self.scenario.name, "engine": self.engine, "metrics": self._metrics_obj(),
                "paper": dict(self.paper), "warnings": list(self.warnings)}
         if self.setup is not None:
+            from wmr_mj.engines.run_extras import controller_record
+
             rec["plant"] = self.setup.plant_description()
+            rec["controller"] = controller_record(self.setup)
         return rec
 
     def table(self) -> list[tuple]:
@@ -159,6 +166,39 @@ def _engine_list(engine: str) -> list[str]:
     if engine not in ENGINES:
         raise ConfigError(f"{engine!r} is not one of analytic, mujoco, both", key="engine")
     return [engine]
+
+
+def _with_controller(sc: Scenario, controller, params) -> tuple[Scenario, type | None]:
+    """The scenario with ``controller`` (a kind or a class) and its ``params``; the class when one was given."""
+    if controller is None:
+        if params is not None:
+            raise ConfigError("give controller= as well (the parameters are a controller's)", key="controller_params")
+        return sc, None
+    if params is not None and not isinstance(params, dict):
+        raise ConfigError(f"must be a dict of keyword arguments, got {type(params).__name__}", key="controller_params")
+    cls = None
+    if isinstance(controller, str):
+        kind = controller
+    else:
+        from wmr_mj.engines.controller_factory import controller_class, kind_label
+        from wmr_mj.scenario.controller_section import kind_form
+
+        cls = controller_class(controller, sc)  # checked here, before anything runs
+        kind = kind_label(cls)
+        try:
+            kind_form(kind)
+        except ValueError:
+            raise ConfigError(f"{kind} is not at the top level of a module: define the class at the top of the "
+                              f"module or notebook", key="controller") from None
+    from wmr_mj.scenario.controller_section import SHIPPED_KINDS
+
+    over: dict = {"kind": kind}
+    if params is not None:
+        over[kind if kind in SHIPPED_KINDS else "params"] = params
+    try:
+        return sc.with_overrides(controller=over), cls
+    except ConfigError as e:
+        raise e.relabelled("controller") if e.key == "controller.kind" and cls is not None else e
 
 
 def _formats(record: bool | str | Iterable[str]) -> tuple[str, ...]:
@@ -236,7 +276,8 @@ def _write(run_: Run, folder: OutputFolder, formats: tuple[str, ...], rate: floa
 def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoco", "both"] = "analytic",
         out: str | Path | OutputFolder | None = None, record: bool | str | Iterable[str] = False, *,
         log_rate_hz: float | None = None, if_exists: Literal["error", "replace", "new"] = "error",
-        progress: bool = False) -> Run:
+        progress: bool = False, controller: str | type | None = None, controller_params: dict | None = None,
+        figures: bool = False) -> Run:
     """Run ``scenario`` closed loop and return its metrics and time series.
 
     Parameters
@@ -258,6 +299,19 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
         one fails before writing its metrics), or write to ``out-2``, ``out-3``, ...
     progress : bool
         Draw a progress bar on stderr.
+    controller : str or type, optional
+        Another controller than the scenario's ``[controller] kind``: a kind (``"lqr"``, ``"pkg.mod:Class"``,
+        :func:`~wmr_mj.api.controller_catalog.controllers` lists the shipped ones), or a class implementing
+        :class:`controllers.Controller`, defined at the top level of a module or a notebook. The run's scenario
+        then says ``kind = "<module>:<ClassName>"`` (``"__main__:MyController"`` in a notebook), and the class
+        given is the one that runs.
+    controller_params : dict, optional
+        Keyword arguments of ``controller``'s constructor (``[controller.params]`` of a user's controller,
+        ``[controller.<kind>]`` of a shipped one), validated like the file.
+    figures : bool
+        Also draw the paper's kind of figures (XY path, tracking errors, distance, voltages; every engine
+        that ran) into ``out/figures/`` (``figure_*`` artifacts). Needs ``out`` and matplotlib (without it:
+        a warning, no figures).
 
     Returns
     -------
@@ -285,7 +339,7 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
     >>> r.metrics["analytic"]["sim_time_s"], r.artifacts
     (2.0, {})
     """
-    sc = as_scenario(scenario)
+    sc, kind = _with_controller(as_scenario(scenario), controller, controller_params)
     engines = _engine_list(engine)
     formats = _formats(record)
     folder = None
@@ -294,6 +348,8 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
         folder.check()
     elif formats:
         raise ConfigError("recordings are files: give out=DIR as well", key="record")
+    elif figures:
+        raise ConfigError("figures are files: give out=DIR as well", key="figures")
     rate, rate_notes = None, []
     if formats or log_rate_hz is not None:  # a rate given is checked even when nothing is recorded
         rate, rate_notes = _log_rate(sc, log_rate_hz, sc.simulation["control_period_s"])
@@ -304,7 +360,7 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
         get_engine("mujoco")  # fail early, before any work, if MuJoCo cannot be loaded
     from wmr_mj.engines.setup import build_closed_loop
 
-    setup = build_closed_loop(sc, emit_warnings=False)
+    setup = build_closed_loop(sc, emit_warnings=False, kind=kind)
     msgs = list(setup.warnings) + design_warnings(sc, setup.report)
     if formats:
         msgs += rate_notes
@@ -340,6 +396,14 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
                 r.out = folder.publish()
             else:
                 folder.abandon()
+    if figures and r.out is not None and not (r.interrupted or stopped_writing):
+        from wmr_mj.recording.figures import run_figures
+
+        drawn, note = run_figures(dict(r.timeseries), Path(r.out), sc.name)
+        r.artifacts.update({k: Path(v) for k, v in drawn.items()})
+        if note:
+            r.warnings.append(note)
+            warnings.warn(note, WmrWarning, stacklevel=2)
     if r.interrupted or stopped_writing:
         raise Interrupted(r)
     return r

@@ -117,9 +117,17 @@ class DaskRunner:
     def __init__(self, address: str | None, workers: int, wait_s: float = 60.0):
         self.address, self.workers, self.wait_s = address, workers, wait_s
         self.cluster = self.client = None
+        self._config = None
         self.info: dict = {}
 
     def __enter__(self) -> "DaskRunner":
+        try:
+            return self._start()
+        except BaseException:  # a cluster that failed to come up: stop what started, restore dask's configuration
+            self.close()
+            raise
+
+    def _start(self) -> "DaskRunner":
         try:
             import dask
             from distributed import Client, LocalCluster
@@ -128,8 +136,9 @@ class DaskRunner:
                               "--workers 0 runs the campaign in this process") from None
 
         if self.address is None:
-            dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
-                             "distributed.worker.daemon": False})
+            # for the cluster's lifetime only (restored in close): dask's configuration is global
+            self._config = dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
+                                            "distributed.worker.daemon": False})
             self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                         dashboard_address=None, silence_logs=logging.CRITICAL)
             self.client = Client(self.cluster)
@@ -216,6 +225,22 @@ class DaskRunner:
             for f in list(futures):
                 f.cancel()
 
+    def map_unordered(self, fn, items: list) -> Iterator[tuple[int, object]]:
+        """``fn(item)`` for every item, one task each (e.g. the league's entries); yields ``(index, result)`` as
+        the tasks finish. A task's exception is raised here; the tasks left are cancelled when the caller stops
+        (an exception, Ctrl-C)."""
+        from distributed import as_completed
+
+        stamp = f"{os.getpid()}-{time.time_ns()}"
+        futures = {self.client.submit(fn, it, key=f"wmr-mj-task-{stamp}-{i}", pure=False, retries=1): i
+                   for i, it in enumerate(items)}
+        try:
+            for fut in as_completed(list(futures)):
+                yield futures[fut], fut.result()
+        finally:
+            for f in futures:
+                f.cancel()
+
     def close(self) -> None:
         for obj in (self.client, self.cluster):
             if obj is not None:
@@ -224,6 +249,9 @@ class DaskRunner:
                 except Exception:  # noqa: BLE001 - closing after an error must not hide it
                     pass
         self.client = self.cluster = None
+        if self._config is not None:
+            self._config.__exit__(None, None, None)
+            self._config = None
 
     def __exit__(self, *exc) -> None:
         self.close()

@@ -16,7 +16,6 @@ import sys
 import threading
 import warnings
 from contextlib import contextmanager
-from pathlib import Path
 
 import numpy as np
 
@@ -165,55 +164,10 @@ def _print_lmi(lm: dict) -> None:
 
 # ------------------------------------------------------------------ run
 def cmd_run(args) -> int:
-    from wmr_mj.api import Interrupted, run
-    from wmr_mj.output import OutputFolder, default_run_dir, progress_enabled
+    """``wmr-mj run`` (:mod:`wmr_mj.cli.runs`)."""
+    from wmr_mj.cli.runs import cmd_run as impl
 
-    sc = _load(args)
-    if args.out:
-        folder = OutputFolder(args.out, "replace" if args.force else "error", key="--out")
-    else:  # a fresh folder of its own, even for two runs started in the same second
-        folder = OutputFolder(default_run_dir(sc.name, args.engine), "new", key="--out")
-    record = [f for f, off in (("mcap", args.no_mcap), ("rrd", args.no_rrd)) if not off]
-    interrupted = False
-    with _warnings_shown(args.json) as caught:
-        try:
-            r = run(sc, args.engine, out=folder, record=record, log_rate_hz=args.log_rate_hz,
-                    progress=progress_enabled(args))
-        except Interrupted as e:
-            r, interrupted = e.run, True
-        except ConfigError as e:
-            raise e.relabelled(_CLI_KEYS[e.key]) if e.key in _CLI_KEYS else e
-    if r.out is not None and not interrupted and not args.no_figures:  # figures like the paper's beside the run's files (matplotlib)
-        from wmr_mj.recording.figures import run_figures
-
-        figures, note = run_figures(dict(r.timeseries), Path(r.out), sc.name)
-        r.artifacts.update({k: Path(v) for k, v in figures.items()})
-        if note:
-            print(f"note: {note}", file=sys.stderr)
-    out = r.to_dict()
-    out["warnings"] = caught
-    if args.json:
-        print(json.dumps(out, indent=2))
-    else:
-        _print_metrics_table(r)
-        w = max((len(k) for k in out["artifacts"]), default=0)
-        for k, v in out["artifacts"].items():
-            print(f"{k:>{w}s}: {v}")
-    if interrupted:
-        return EXIT_INTERRUPTED
-    return EXIT_DIVERGED if r.diverged else 0
-
-
-def _print_metrics_table(r) -> None:
-    sc = r.scenario
-    print(f"{sc.name}: model {sc.model_variant}, feedforward {sc.controller['feedforward']}")
-    print(f"{'metric':28s}" + "".join(f"{n:>14s}" for n in r.engines) + f"{'paper':>14s}")
-    for label, _, ours, paper in r.table():
-        pv = f"{paper:14.4g}" if paper is not None else f"{'-':>14s}"
-        print(f"{label:28s}" + "".join(f"{ours[n]:14.6g}" for n in r.engines) + pv)
-    for n, s in r.series.items():
-        if not s.completed:
-            print(f"note: the {n} run stopped early ({s.stop_reason or 'unknown'})")
+    return impl(args)
 
 
 # ------------------------------------------------------------------ inspect
@@ -225,38 +179,10 @@ def cmd_inspect(args) -> int:
         from wmr_mj.recording.inspect import cmd_inspect as impl
 
         return impl(args)
-    from wmr_mj.recording.compare_recordings import recording_diff
-    from wmr_mj.recording.reader import read_recording
+    from wmr_mj.recording.compare_recordings import cmd_inspect_against
 
     regular_file(args.against, "--against", "an .mcap file")
-    a = read_recording(args.file)
-    try:
-        b = read_recording(args.against)
-    except ConfigError as e:
-        raise e.relabelled("--against") from None
-    res = recording_diff(a, b)
-    if not res["pairs"]:
-        raise ConfigError(f"no engine of {b.path} ({', '.join(b.series) or 'none'}) matches one of {a.path} "
-                          f"({', '.join(a.series) or 'none'})", key="--against")
-    if args.json:
-        print(json.dumps(res, indent=2))
-        return 0
-    keys = ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m", "rms_dist_m", "final_dist_m", "max_abs_voltage_v",
-            "max_abs_wheel_rate_rad_s", "sim_time_s")
-    print(f"A = {a.path}\nB = {b.path}")
-    for p in res["pairs"]:
-        print(f"\n{'metric':26s} {'A: ' + p['a_engine']:>18s} {'B: ' + p['b_engine']:>18s} {'B - A':>14s}")
-        for k in keys:
-            if k in p["metrics_a"] and k in p["metrics_b"]:
-                va, vb = p["metrics_a"][k], p["metrics_b"][k]
-                print(f"{k:26s} {va:18.6g} {vb:18.6g} {vb - va:14.4g}")
-        d = p["diff"]
-        print(f"series compared on {d['common_samples']} samples of A"
-              + (f", {d['common_span_s'][0]:.3f} .. {d['common_span_s'][1]:.3f} s" if d["common_span_s"] else ""))
-        for k, v in d.items():
-            if k.startswith("max_abs_diff_"):
-                print(f"  {k:32s} {v:14.6g}")
-    return 0
+    return cmd_inspect_against(args)
 
 
 # ------------------------------------------------------------------ other commands (their own modules)
@@ -273,10 +199,21 @@ def cmd_stress(args) -> int:
 
 
 def cmd_campaign(args) -> int:
-    """``sweep``, ``sweep-report`` and ``view`` (wmr_mj.campaign)."""
+    """``sweep`` (over :func:`wmr_mj.sweep`), ``sweep-report`` and ``view`` (wmr_mj.campaign)."""
+    if args.campaign_command == "sweep":
+        from wmr_mj.cli.campaigns import cmd_sweep
+
+        return cmd_sweep(args)
     from wmr_mj.campaign.commands import run_command
 
     return run_command(args)
+
+
+def cmd_league(args) -> int:
+    """``league`` (over :func:`wmr_mj.league`)."""
+    from wmr_mj.cli.campaigns import cmd_league as impl
+
+    return impl(args)
 
 
 def cmd_schema(args) -> int:
@@ -323,6 +260,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-rrd", action="store_true", help="do not write DIR/run.rrd")
     p.add_argument("--no-figures", action="store_true", help="do not draw DIR/figures/*.png (matplotlib)")
     p.add_argument("--log-rate-hz", type=float, default=None, help="recording rate (default from the scenario, 100 Hz)")
+    p.add_argument("--controllers", metavar="A,B,...", default=None, help="run with each controller kind; their "
+                   "robots side by side in DIR/run.rrd, each one's run in DIR/<kind>/")
     _add_set(p)
     p.set_defaults(func=cmd_run)
 
@@ -378,7 +317,7 @@ def build_parser() -> argparse.ArgumentParser:
     from wmr_mj.campaign.commands import add_parsers
     from wmr_mj.league.command import add_league_parser
 
-    add_league_parser(sub, _add_set)
+    add_league_parser(sub, _add_set, cmd_league)
     add_parsers(sub, cmd_campaign)
     return ap
 
@@ -410,6 +349,3 @@ def main(argv: list[str] | None = None) -> int:
         except BrokenPipeError:
             return 0
 
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

@@ -3,7 +3,7 @@
 A run allocates and frees many arrays of a few MB each (the reference's samples, the engines' post-processing,
 the metrics). glibc's allocator raises its mmap threshold after the first large block is freed, so later
 blocks of that size come from the heap, and what is freed there stays in the process's resident set until it
-is trimmed: for a 200 s run at 2 kHz about 50 MB after the engine alone. :func:`release_freed_memory` trims
+is trimmed (tens of MB for a 200 s run at 2 kHz). :func:`release_freed_memory` trims
 it between phases (after the setup, after each engine), so that the recordings, which import Rerun and the
 Foxglove SDK and stream, start from the run's live data. It changes no number; on a C library without
 ``malloc_trim`` (musl, macOS, Windows) it does nothing.

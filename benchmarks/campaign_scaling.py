@@ -105,7 +105,8 @@ def bare_and_loops(duration: float) -> dict:
 def mujoco_campaign(tmp: Path, samples: int, duration: float, workers: int) -> dict:
     from wmr_mj.campaign.sweep import run_sweep
 
-    camp = _campaign(tmp, "mujoco_scaling", "mujoco", samples, duration, extra=NOISE)
+    # start offsets only: the loop's per-tick work is the bare loop's (encoder noise adds a random draw per tick)
+    camp = _campaign(tmp, "mujoco_scaling", "mujoco", samples, duration)
     summary, _ = run_sweep(camp, tmp / f"mujoco-{workers}", workers, None, False, False)
     return {"workers": workers, "samples": samples, "elapsed_s": summary["elapsed_s"],
             "robot_steps": summary["robot_steps_this_run"], "robot_steps_per_s": summary["robot_steps_per_s"],

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -58,7 +59,7 @@ def viewer(tmp_path_factory):
     with open(log, "wb") as out:
         proc = subprocess.Popen([exe, "--headless", "--bind", "127.0.0.1", "--port", str(port), "--hide-welcome-screen",
                                  "--memory-limit", "2GB"], stdout=out, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, env=env, cwd=home)
+                                stdin=subprocess.DEVNULL, env=env, cwd=home, start_new_session=True)
     client = None
     try:
         deadline = time.monotonic() + STARTUP_S
@@ -77,12 +78,26 @@ def viewer(tmp_path_factory):
                 time.sleep(0.5)
         yield client
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=15)
+        # the `rerun` entry point runs the viewer binary as its child: stop the whole process group by its id
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            try:
+                os.killpg(proc.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                proc.wait(timeout=15)
+                break
+            except subprocess.TimeoutExpired:
+                continue
+        deadline = time.monotonic() + 15
+        while time.monotonic() < deadline:  # the binary too: its port closes
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+            except OSError:
+                break
+            time.sleep(0.2)
+        else:
+            raise AssertionError(f"the Rerun viewer still listens on port {port} after it was stopped")
 
 
 def _run(scenario, engines: list[str], duration_s: float, out: Path) -> Path:

@@ -237,8 +237,8 @@ def cmd_bench(args) -> int:
           + (f"; median of {repeat}: {ratios}" if repeat > 1 else ""))
     print(f"  Python loop (compiled=False) {r['python_loop_steps_per_s']:12.0f} steps/s   ratio {r['python_loop_ratio']:.3f}")
     print(f"  real-time factor             {r['realtime_factor']:12.1f} x")
-    print("  per control tick [us]: "
-          f"closed loop {p['closed_loop_us_per_tick']:.2f} = physics (step1/step2 split) {p['physics_split_us_per_tick']:.2f}"
+    print(f"  per control tick [us]: closed loop {p['closed_loop_us_per_tick']:.2f}; the Python loop "
+          f"{p['python_loop_us_per_tick']:.2f} = physics (step1/step2 split) {p['physics_split_us_per_tick']:.2f}"
           f" [plain mj_step {p['physics_mj_step_us_per_tick']:.2f}, rollout {p['bare_rollout_us_per_tick']:.2f}]"
           f" + controller {p['controller_us_per_tick']:.2f} + sensor copy/ctrl {p['sensor_copy_and_ctrl_us_per_tick']:.2f}"
           " + loop bookkeeping")

@@ -68,8 +68,8 @@ def _env(tree: Path) -> dict:
     return env
 
 
-def _command(engine: str, out: Path) -> list[str]:
-    return [sys.executable, "-m", "wmr_mj.cli", "run", "--engine", engine, "--out", str(out), "--force"]
+def _command(engine: str, out: Path, extra: tuple = ()) -> list[str]:
+    return [sys.executable, "-m", "wmr_mj.cli", "run", "--engine", engine, "--out", str(out), "--force", *extra]
 
 
 def _timed(cmd: list[str], env: dict, cwd: Path) -> tuple[float, float, float, int]:
@@ -148,8 +148,9 @@ def _stats(xs: list[float]) -> dict:
     return {"median": statistics.median(xs), "min": min(xs), "max": max(xs), "n": len(xs)}
 
 
-def measure(trees: dict[str, Path], engines: list[str], repeat: int, progress=None) -> dict:
-    """Run the measurements (see the module docstring)."""
+def measure(trees: dict[str, Path], engines: list[str], repeat: int, progress=None, extra: dict | None = None) -> dict:
+    """Run the measurements (see the module docstring); ``extra[label]``: more ``run`` arguments for that tree."""
+    extra = extra or {}
     envs = {label: _env(p) for label, p in trees.items()}
     for label, p in trees.items():
         _check_tree(p, envs[label])
@@ -160,13 +161,13 @@ def measure(trees: dict[str, Path], engines: list[str], repeat: int, progress=No
         tmp = Path(tmp)
         # one warm-up run per tree (bytecode compiled, files in the page cache)
         for label, p in trees.items():
-            _timed(_command(engines[0], tmp / "warmup"), envs[label], tmp)
+            _timed(_command(engines[0], tmp / "warmup", extra.get(label, ())), envs[label], tmp)
         for i in range(repeat):
             for e in engines:
                 for label in trees:
                     if progress:
                         progress(f"{i + 1}/{repeat} {label} {e}")
-                    cmd = _command(e, tmp / f"{label}-{e}")
+                    cmd = _command(e, tmp / f"{label}-{e}", extra.get(label, ()))
                     wall, cpu, rss, rc = _timed(cmd, envs[label], tmp)
                     if rc != 0:
                         raise SystemExit(f"run_cost: {' '.join(cmd)} exited with {rc} in tree {trees[label]}")
@@ -177,7 +178,8 @@ def measure(trees: dict[str, Path], engines: list[str], repeat: int, progress=No
     load1 = os.getloadavg()
     return {"machine": machine(), "load_average_1min": [round(load0[0], 2), round(load1[0], 2)],
             "command": "python -m wmr_mj.cli run --engine ENGINE --out DIR --force",
-            "trees": {label: {"path": str(p), "revision": _git_rev(p)} for label, p in trees.items()},
+            "trees": {label: {"path": str(p), "revision": _git_rev(p), "extra_args": list(extra.get(label, ()))}
+                      for label, p in trees.items()},
             "results": {label: {e: {k: _stats(v) for k, v in r.items()} for e, r in by.items()}
                         for label, by in raw.items()},
             "repeat": repeat}
@@ -314,7 +316,8 @@ def table(res: dict) -> str:
 def doc_section(res: dict, argv: list[str]) -> str:
     """The body of the ``run-cost`` section of ``docs/performance.md``."""
     m = res["machine"]
-    trees = "; ".join(f"`{label}` = {t['revision']}" for label, t in res["trees"].items())
+    trees = "; ".join(f"`{label}` = {t['revision']}" + (f" with `{' '.join(t['extra_args'])}`" if t.get("extra_args")
+                                                          else "") for label, t in res["trees"].items())
     return (f"Measured by `python benchmarks/run_cost.py {' '.join(argv)}` on {m['cpu']} ({m['cores']} cores), "
             f"{m['system']}, Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, mujoco {m['mujoco']}, "
             f"rerun-sdk {m['rerun']}; 1-minute load average {res['load_average_1min'][0]} at the start and "
@@ -327,6 +330,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tree", action="append", default=[], metavar="LABEL=PATH",
                     help="a source tree to measure (repeatable; default: after=this tree)")
+    ap.add_argument("--run-args", action="append", default=[], metavar="LABEL=ARGS",
+                    help="more `run` arguments for one tree, e.g. after-no-figures='--no-figures' (repeatable)")
     ap.add_argument("--engines", default="analytic,mujoco")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--json", action="store_true")
@@ -373,7 +378,14 @@ def main(argv=None) -> int:
     if args.repeat < 1 or not engines or any(e not in ("analytic", "mujoco", "both") for e in engines):
         ap.error("--repeat must be >= 1 and --engines a list of analytic, mujoco, both")
     quiet = args.json or not sys.stderr.isatty()
-    res = measure(trees, engines, args.repeat, None if quiet else (lambda m: print(f"run_cost: {m}", file=sys.stderr)))
+    extra = {}
+    for t in args.run_args:
+        if "=" not in t or t.split("=", 1)[0] not in trees:
+            ap.error(f"--run-args: expected LABEL=ARGS with a LABEL of --tree, got {t!r}")
+        label, more = t.split("=", 1)
+        extra[label] = tuple(more.split())
+    res = measure(trees, engines, args.repeat, None if quiet else (lambda m: print(f"run_cost: {m}", file=sys.stderr)),
+                  extra)
     if args.doc:
         sys.path.insert(0, str(REPO))
         from wmr_mj.checks.docgen import update_sections

@@ -39,7 +39,7 @@ SHORT = '[simulation]\nduration_s = 0.2\n[design]\nn_points = 10\n'
 
 
 @pytest.mark.parametrize("args, never", [
-    (["--help"], HEAVY),
+    (["--help"], HEAVY + ("wmr_mj.engines.setup", "wmr_mj.league.runner", "dask", "numba")),
     (["schema"], HEAVY),
     (["control-rate", "--help"], HEAVY),
     (["run", "SHORT", "--no-mcap", "--no-rrd", "--no-figures", "--out", "r"], ("mujoco", "rerun", "foxglove", "mcap", "pandas",

@@ -6,6 +6,13 @@ cluster (``--workers N``), :mod:`~wmr_mj.league.table` makes the tables and figu
 generated ``docs/league.md``, :mod:`~wmr_mj.league.command` the ``wmr-mj league`` command.
 """
 
-from wmr_mj.league.runner import LEAGUE_CONTROLLERS, league_scenario, run_league
-
 __all__ = ["LEAGUE_CONTROLLERS", "league_scenario", "run_league"]
+
+
+def __getattr__(name: str):
+    # on first use: the CLI's parser imports wmr_mj.league.command, which must not load the engines
+    if name in __all__:
+        from wmr_mj.league import runner
+
+        return getattr(runner, name)
+    raise AttributeError(f"module 'wmr_mj.league' has no attribute {name!r}")

@@ -17,6 +17,8 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 HEAVY = ("scipy", "scipy.integrate", "scipy.linalg", "mujoco", "rerun", "foxglove", "mcap", "pyarrow", "pandas",
          "matplotlib")
+#: Modules the probe reports: the heavy libraries and the testbed's heavy layers.
+TRACKED = HEAVY + ("wmr_mj.engines.setup", "wmr_mj.league.runner", "dask", "numba")
 
 PROBE = """
 import atexit, json, sys
@@ -24,7 +26,7 @@ out = sys.argv.pop(1)
 atexit.register(lambda: json.dump(sorted(m for m in %r if m in sys.modules), open(out, "w")))
 from wmr_mj.cli import main
 sys.exit(main(sys.argv[1:]))
-""" % (HEAVY,)
+""" % (TRACKED,)
 
 
 def _loaded(tmp_path, *args) -> set[str]:
@@ -39,7 +41,7 @@ SHORT = '[simulation]\nduration_s = 0.2\n[design]\nn_points = 10\n'
 
 
 @pytest.mark.parametrize("args, never", [
-    (["--help"], HEAVY + ("wmr_mj.engines.setup", "wmr_mj.league.runner", "dask", "numba")),
+    (["--help"], TRACKED),
     (["schema"], HEAVY),
     (["control-rate", "--help"], HEAVY),
     (["run", "SHORT", "--no-mcap", "--no-rrd", "--no-figures", "--out", "r"], ("mujoco", "rerun", "foxglove", "mcap", "pandas",

@@ -29,6 +29,7 @@ from wmr_mj.design.plant_box import PARAMETERS, MIN_FACTOR, PlantPerturbation
 from wmr_mj.engines import get_engine
 from wmr_mj.engines.metrics import run_metrics
 from wmr_mj.engines.setup import ClosedLoopSetup, build_closed_loop
+from wmr_mj.model.plant_params import PlantParams
 from wmr_mj.model.reduced_model import ReducedModel
 
 __all__ = ["CornerRun", "corner_set", "gain_setup", "run_corner", "OUTSIDE_FACTOR", "HOLD_WHEEL_ERROR_RAD"]
@@ -115,7 +116,7 @@ def gain_setup(scenario, K, duration_s: float | None = None) -> ClosedLoopSetup:
     if duration_s is not None and duration_s < setup.duration_s:
         n = int(round(duration_s / setup.control_period_s))
         setup = dataclasses.replace(setup, ticks=_head(setup.ticks, n + 1))
-    c = setup.controller
+    c = getattr(setup.controller, "tracking", setup.controller)  # the SQS controller's scalar law (or a bare law)
     m = setup.n_ticks + 1
     ctrl = TrackingController(np.asarray(K, float), c.q2_ref[:m], c.q2dot_ref[:m], c.v_ff[:m], c.supply_voltage_v)
     return dataclasses.replace(setup, controller=ctrl)
@@ -130,7 +131,11 @@ def _head(ticks, n: int):
 def run_corner(setup: ClosedLoopSetup, run: CornerRun, engine: str) -> dict:
     """Run ``setup`` (from :func:`gain_setup`) on the perturbed robot of ``run``; metrics and verdict."""
     robot = run.perturbation.apply(setup.scenario.robot)
-    sc = dataclasses.replace(setup.scenario, robot=robot)
+    pp = setup.scenario.plant_params
+    if pp is not None and not pp.nominal:
+        raise ValueError("run_corner: the scenario already has a [plant] that differs from its robot")
+    # the engines build their plant from the scenario's plant parameters: the perturbed robot is the plant
+    sc = dataclasses.replace(setup.scenario, robot=robot, plant_params=PlantParams.of(robot))
     s = dataclasses.replace(setup, scenario=sc, model=ReducedModel(robot, setup.model.variant))
     t0 = time.perf_counter()
     ts = get_engine(engine).run(s)

@@ -20,6 +20,7 @@ import pytest
 
 from wmr_mj.campaign.overview import OUTCOME_COLOURS
 from wmr_mj.campaign.store import read_results
+from servers import assert_port_closes
 from wmr_mj.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
@@ -148,12 +149,4 @@ def test_web_viewer_shows_the_campaign_in_headless_chromium(campaign_dir, tmp_pa
         os.kill(view.pid, signal.SIGTERM)
         view.wait(timeout=30)
     # stopping `wmr-mj view` stops the viewer binary too (`python -m rerun` runs it as a child): its port closes
-    deadline = time.time() + 15
-    while time.time() < deadline:
-        try:
-            socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
-        except OSError:
-            break
-        time.sleep(0.2)
-    else:
-        raise AssertionError(f"the Rerun web viewer still serves on port {port} after `wmr-mj view` stopped")
+    assert_port_closes(port, "the Rerun web viewer of `wmr-mj view`")

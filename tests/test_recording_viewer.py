@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import signal
 import socket
 import subprocess
 import sys
@@ -24,6 +23,7 @@ import numpy as np
 import pytest
 import rerun as rr
 
+from servers import assert_port_closes, stop_process_group
 from wmr_mj.recording.rerun_blueprint import TIMELINE, view_names
 from wmr_mj.recording.writer import write_run_recordings
 
@@ -79,25 +79,8 @@ def viewer(tmp_path_factory):
         yield client
     finally:
         # the `rerun` entry point runs the viewer binary as its child: stop the whole process group by its id
-        for sig in (signal.SIGTERM, signal.SIGKILL):
-            try:
-                os.killpg(proc.pid, sig)
-            except ProcessLookupError:
-                break
-            try:
-                proc.wait(timeout=15)
-                break
-            except subprocess.TimeoutExpired:
-                continue
-        deadline = time.monotonic() + 15
-        while time.monotonic() < deadline:  # the binary too: its port closes
-            try:
-                socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
-            except OSError:
-                break
-            time.sleep(0.2)
-        else:
-            raise AssertionError(f"the Rerun viewer still listens on port {port} after it was stopped")
+        stop_process_group(proc)
+        assert_port_closes(port, "the Rerun viewer")
 
 
 def _run(scenario, engines: list[str], duration_s: float, out: Path) -> Path:

@@ -59,7 +59,8 @@ def estimate_item_s(campaign, item: Item) -> float:
 def make_batches(campaign, items: list[Item], workers: int) -> list[list[Item]]:
     """Batches of at least ``[campaign] batch_s`` seconds of work (estimated) and at most an equal share of
     the items per worker (so a campaign smaller than ``workers * batch_s`` still keeps every worker busy,
-    with shorter tasks); analytic samples that share a reference are batched together (vectorised)."""
+    with shorter tasks); MuJoCo batches shrink towards the end of the campaign (:func:`_guided`), so the
+    workers finish together; analytic samples that share a reference are batched together (vectorised)."""
     workers = max(1, workers)
     out: list[list[Item]] = []
     by_engine: dict = defaultdict(list)
@@ -80,7 +81,19 @@ def make_batches(campaign, items: list[Item], workers: int) -> list[list[Item]]:
                 ticks, _ = _steps(campaign, g[0].point)
                 size = min(size, max(1, _ANALYTIC_BATCH_BYTES // (8 * (ticks + 1))))
             size = min(size, max(1, math.ceil(len(g) / workers)))
-            out += [g[i:i + size] for i in range(0, len(g), size)]
+            out += _guided(g, size, workers) if engine != "analytic" else [g[i:i + size] for i in range(0, len(g), size)]
+    return out
+
+
+def _guided(items: list, size: int, workers: int) -> list[list]:
+    """Batches of ``size`` items, shrinking towards the end (guided self-scheduling: at most the items left
+    over twice the workers, down to one): every worker runs out of work within about one item of the others,
+    where equal batches would leave the last ones' workers running up to one batch alone."""
+    out, i = [], 0
+    while i < len(items):
+        n = min(size, max(1, math.ceil((len(items) - i) / (2 * workers))))
+        out.append(items[i:i + n])
+        i += n
     return out
 
 
@@ -97,9 +110,15 @@ def _versions() -> dict:
 
 
 def _warm() -> bool:
-    """Compile the numba loop in a worker before any task (once per process; part of bringing the cluster up)."""
+    """Compile the numba loop in a worker and import what a task runs, before any task (once per process; part
+    of bringing the cluster up)."""
+    import wmr_mj.engines.metrics  # noqa: F401
+    import wmr_mj.engines.mujoco_engine  # noqa: F401
+    import wmr_mj.plant  # noqa: F401
+    from wmr_mj.campaign.worker import reuse_freed_memory
     from wmr_mj.engines.compiled_linear import available
 
+    reuse_freed_memory()
     return available()
 
 
@@ -137,8 +156,11 @@ class DaskRunner:
 
         if self.address is None:
             # for the cluster's lifetime only (restored in close): dask's configuration is global
+            # the statistical profiler samples every worker's threads every 10 ms for a dashboard we do not start
+            # (a few % of each core); the MuJoCo loop's per-sample arrays stay fast through run_items' malloc setting
             self._config = dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
-                                            "distributed.worker.daemon": False})
+                                            "distributed.worker.daemon": False,
+                                            "distributed.worker.profile.enabled": False})
             self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                         dashboard_address=None, silence_logs=logging.CRITICAL)
             self.client = Client(self.cluster)
@@ -174,13 +196,20 @@ class DaskRunner:
         self.info = {"workers": len(theirs), "worker_addresses": sorted(theirs),
                      "scheduler": self.client.scheduler.address, "compiled_loop_on_workers": all(warm.values())}
 
+    def ship(self, plan: CampaignPlan) -> None:
+        """Send ``plan`` to every worker once (``run`` does it if not done; separate so that a campaign's
+        time can start with the workers holding it)."""
+        self._shipped = (plan, self.client.scatter(plan, broadcast=True, hash=False))
+
     def run(self, plan: CampaignPlan, batches: list[list[Item]]) -> Iterator[list[dict]]:
         """Submit the batches (a few per worker in flight) and yield the rows of each as it finishes."""
         from distributed import as_completed
         from distributed.scheduler import KilledWorker
 
         client = self.client
-        plan_box = [client.scatter(plan, broadcast=True, hash=False)]
+        if getattr(self, "_shipped", (None,))[0] is not plan:
+            self.ship(plan)
+        plan_box = [self._shipped[1]]
         pending = list(reversed(batches))
         in_flight = max(2, 3 * max(1, len(client.scheduler_info(n_workers=-1).get("workers", {}))))
         futures: dict = {}

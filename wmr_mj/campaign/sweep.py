@@ -25,7 +25,7 @@ from wmr_mj.campaign.worker import Item
 from wmr_mj.errors import ConfigError
 from wmr_mj.output import write_json_atomic
 
-__all__ = ["run_sweep", "SweepProgress", "summary_of"]
+__all__ = ["run_sweep", "SweepProgress", "summary_of", "Tally"]
 
 
 class SweepProgress:
@@ -53,21 +53,40 @@ class SweepProgress:
         sys.stderr.flush()
 
 
-def summary_of(out: Path, campaign: Campaign, elapsed_s: float, steps_now: int, extra: dict) -> dict:
-    """The object of ``--json`` and ``DIR/summary.json``: counts over every row written so far."""
-    try:
-        t = read_results(out, columns=["sample_id", "status", "robot_steps", campaign.metric])
-        status = t.column("status").to_pylist()
-        ids = set(t.column("sample_id").to_pylist())
-        steps = int(sum(t.column("robot_steps").to_pylist()))
-        success = sum(success_of(r, campaign) for r in t.to_pylist())
-    except ConfigError:
-        status, ids, steps, success = [], set(), 0, 0
+class Tally:
+    """Counts over every row of ``DIR/results.parquet``: read once (a resumed campaign's rows), then kept
+    current from the rows of each batch as they are written, so the summary costs the client nothing per batch."""
+
+    def __init__(self, out: Path, campaign: Campaign):
+        self.campaign = campaign
+        self.status: dict = {"ok": 0, "diverged": 0, "error": 0}
+        self.ids: set = set()
+        self.rows = self.steps = self.success = 0
+        try:
+            t = read_results(out, columns=["sample_id", "status", "robot_steps", campaign.metric])
+        except ConfigError:
+            return
+        self.add(t.to_pylist())
+
+    def add(self, rows: list[dict]) -> None:
+        for r in rows:
+            self.rows += 1
+            self.status[r["status"]] = self.status.get(r["status"], 0) + 1
+            self.ids.add(r["sample_id"])
+            self.steps += int(r["robot_steps"])
+            self.success += bool(success_of(r, self.campaign))
+
+
+def summary_of(out: Path, campaign: Campaign, elapsed_s: float, steps_now: int, extra: dict,
+               tally: Tally | None = None) -> dict:
+    """The object of ``--json`` and ``DIR/summary.json``: counts over every row written so far (``tally``, or
+    read from ``out``)."""
+    t = tally if tally is not None else Tally(out, campaign)
     expected = campaign.samples * len(campaign.engines)
     return {"out": str(out), "campaign": campaign.name, "samples": campaign.samples, "engines": list(campaign.engines),
-            "rows": len(status), "rows_expected": expected, "samples_with_rows": len(ids),
-            "ok": status.count("ok"), "diverged": status.count("diverged"), "error": status.count("error"),
-            "success": success, "complete": len(status) == expected, "elapsed_s": elapsed_s, "robot_steps": steps,
+            "rows": t.rows, "rows_expected": expected, "samples_with_rows": len(t.ids),
+            "ok": t.status["ok"], "diverged": t.status["diverged"], "error": t.status["error"],
+            "success": t.success, "complete": t.rows == expected, "elapsed_s": elapsed_s, "robot_steps": t.steps,
             "robot_steps_this_run": steps_now,
             "robot_steps_per_s": steps_now / elapsed_s if elapsed_s > 0 else 0.0, **extra}
 
@@ -95,16 +114,20 @@ def run_sweep(campaign: Campaign, out: Path, workers: int, scheduler: str | None
     interrupted = False
     steps_now = 0
     t_run = time.perf_counter()
+    t_end = None
     info: dict = {}
+
+    tally = Tally(out, campaign)
 
     def consume(rows_iter):
         nonlocal steps_now
         for rows in rows_iter:
             store.append(rows)
+            tally.add(rows)
             steps_now += sum(int(r["robot_steps"]) for r in rows)
             bar.update(rows)
             write_json_atomic(out / "summary.json", summary_of(out, campaign, time.perf_counter() - t_run, steps_now,
-                                                               {"interrupted": False, **mode, **info}))
+                                                               {"interrupted": False, **mode, **info}, tally))
 
     def on_term(signum, frame):  # SIGTERM stops like Ctrl-C: finished batches are on disk already
         raise KeyboardInterrupt
@@ -120,14 +143,18 @@ def run_sweep(campaign: Campaign, out: Path, workers: int, scheduler: str | None
             with DaskRunner(scheduler, n) as runner:
                 info = dict(runner.info)
                 batches = make_batches(campaign, items, runner.info.get("workers", n))
-                t_run = time.perf_counter()  # time running samples, after the cluster is up
+                t_ship = time.perf_counter()
+                runner.ship(plan)
+                info["plan_shipped_s"] = time.perf_counter() - t_ship
+                t_run = time.perf_counter()  # time running samples, after the cluster is up and holds the plan
                 consume(runner.run(plan, batches))
+                t_end = time.perf_counter()  # before the cluster stops
     except KeyboardInterrupt:
         interrupted = True
     finally:
         if own_term:
             signal.signal(signal.SIGTERM, prev)
-    elapsed = time.perf_counter() - t_run
+    elapsed = (t_end if t_end is not None else time.perf_counter()) - t_run
     summary = summary_of(out, campaign, elapsed, steps_now, {"interrupted": interrupted, **mode, **info})
     write_json_atomic(out / "summary.json", summary)
     return summary, interrupted

@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 import time
 import traceback
 from collections import OrderedDict
@@ -29,7 +30,7 @@ import numpy as np
 from wmr_mj.campaign.plan import CampaignPlan, sample_setup
 from wmr_mj.engines.metrics import run_metrics
 
-__all__ = ["Item", "run_items", "METRIC_COLUMNS", "PATH_POINTS", "error_row"]
+__all__ = ["Item", "run_items", "METRIC_COLUMNS", "PATH_POINTS", "error_row", "reuse_freed_memory"]
 
 #: Metric columns of every row (the keys of metrics.json but the wall time, which is its own column).
 METRIC_COLUMNS = ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m", "rms_dist_m", "final_dist_m", "max_abs_voltage_v",
@@ -189,8 +190,41 @@ def _one_analytic(it: Item, setup, cert: dict, t0: float) -> dict:
         return error_row(it, _one_line(e), time.perf_counter() - t0)
 
 
+#: glibc ``mallopt`` parameters and the values :func:`reuse_freed_memory` sets [bytes].
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_MMAP_THRESHOLD_B, _TRIM_THRESHOLD_B = 32 * 2**20, 64 * 2**20
+_MALLOC_SET = [False]
+
+
+def reuse_freed_memory() -> bool:
+    """Let this process reuse the memory of freed arrays of up to 32 MB (glibc only; once per process).
+
+    A Dask nanny starts its worker with ``MALLOC_TRIM_THRESHOLD_=65536``, which also fixes glibc's mmap
+    threshold at 128 kB: every array a run allocates (its time series, the metrics' temporaries) is then a
+    fresh ``mmap`` whose pages fault in again, about 5 % of a 50 s MuJoCo sample. glibc's own dynamic
+    thresholds would reuse them; this sets that steady state explicitly (mmap above 32 MB, trim above 64 MB).
+    Only where ``MALLOC_TRIM_THRESHOLD_`` is set (a process without it has the dynamic thresholds already).
+    Returns whether the setting is in force (False off glibc or without the variable)."""
+    if _MALLOC_SET[0]:
+        return True
+    if "MALLOC_TRIM_THRESHOLD_" not in os.environ:
+        return False
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL("libc.so.6")
+        ok = bool(libc.mallopt(_M_MMAP_THRESHOLD, _MMAP_THRESHOLD_B)) and bool(
+            libc.mallopt(_M_TRIM_THRESHOLD, _TRIM_THRESHOLD_B))
+    except (OSError, AttributeError):
+        ok = False
+    _MALLOC_SET[0] = ok
+    return ok
+
+
 def run_items(plan: CampaignPlan, items: list[Item]) -> list[dict]:
-    """Run ``items`` (samples on engines) and return one row per item, errors included."""
+    """Run ``items`` (samples on engines) and return one row per item, errors included (on a worker, with
+    :func:`reuse_freed_memory` set first)."""
+    reuse_freed_memory()
     rows: list = []
     analytic = [it for it in items if it.engine == "analytic"]
     if analytic:

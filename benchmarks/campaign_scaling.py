@@ -109,6 +109,7 @@ def mujoco_campaign(tmp: Path, samples: int, duration: float, workers: int) -> d
     camp = _campaign(tmp, "mujoco_scaling", "mujoco", samples, duration)
     summary, _ = run_sweep(camp, tmp / f"mujoco-{workers}", workers, None, False, False)
     return {"workers": workers, "samples": samples, "elapsed_s": summary["elapsed_s"],
+            "plan_shipped_s": summary.get("plan_shipped_s", 0.0),
             "robot_steps": summary["robot_steps_this_run"], "robot_steps_per_s": summary["robot_steps_per_s"],
             "samples_per_s": samples / summary["elapsed_s"]}
 
@@ -146,9 +147,12 @@ def analytic_campaign(tmp: Path, samples: int, duration: float) -> dict:
     from wmr_mj.campaign.worker import Item, run_items
     from wmr_mj.engines.analytic import AnalyticEngine
 
+    from wmr_mj.campaign.executor import _warm
+
     camp = _campaign(tmp, "analytic_scaling", "analytic", samples, duration)
     items = [Item(i, "analytic", camp.points[i]) for i in range(samples)]
     plan = _plan(camp, items)
+    _warm()  # as a worker is warmed when the cluster comes up: the compiled loops loaded
     t = time.perf_counter()
     rows = run_items(plan, items)
     t_vec = time.perf_counter() - t
@@ -206,7 +210,9 @@ def _doc(r: dict, cmd: str) -> str:
          f"{r['plants']['plants_built']} | 1 per worker and robot variant | "
          f"{'yes' if r['plants']['plants_built'] == 1 else 'no'} |", "",
          f"Notes: {b['note']}; the Dask rows are identical to the loop's: {ov['rows_identical']}; the campaign's "
-         f"time starts once the cluster is up and its workers have compiled the loop.", "",
+         f"time starts once the cluster is up, its workers have loaded the compiled loops and hold the plan "
+         f"(sent in {mc['plan_shipped_s']:.2f} s); the analytic samples are timed in this process after the same "
+         f"warm-up, their set-up and rows included.", "",
          "How far it scales: one task per batch of at least `batch_s` seconds of work (default 2 s) keeps the "
          "scheduler (about 1 ms per task) below 0.1 % of the work from ten samples to a million; one scheduler "
          "handles thousands of workers. The results are one Parquet file per batch in `DIR/results.parquet/`, "

@@ -136,3 +136,25 @@ def test_batch_analytic_vectorises_a_gain_study():
         ts = AnalyticEngine().run(s)
         for f in ("q2", "q2dot", "voltage", "pose"):
             assert np.array_equal(r.series[f], getattr(ts, f)), f
+
+
+def test_batch_loop_compiled_is_its_python_body_and_diverged_samples_stop_the_loop():
+    """The numba kernel of the batch loop against its own Python body (the fallback without numba), on a batch
+    where one sample diverges early: same states, voltages, metrics and last ticks."""
+    base = apply_overrides(load_scenario("paper_circle"), ["simulation.duration_s=1.0", "simulation.control_period_s=0.001"])
+    plan = CampaignPlan(base)
+    setups = []
+    for g in (498.8749, 2000.0, 100.0):  # gamma 2000 diverges at a 1 ms control period (tick 13), the others track
+        sc = plan.scenario({"design.gamma": g, "simulation.initial_offset_y_m": 0.02})
+        setups.append(sample_setup(plan.controller(sc), sc))
+    fast = batch_analytic.run_batch(setups, full=True)
+    slow = batch_analytic.run_batch(setups, full=True, python=True)
+    assert [r.k_done for r in fast] == [1000, 13, 1000] and [r.completed for r in fast] == [True, False, True]
+    for f, s in zip(fast, slow):
+        assert f.k_done == s.k_done and f.metrics == s.metrics and f.path == s.path
+        for k in ("q2", "q2dot", "voltage", "pose"):
+            assert np.array_equal(f.series[k], s.series[k]), k
+    for s, r in zip(setups, fast):
+        ts = AnalyticEngine().run(s)
+        assert r.completed == ts.completed and r.k_done == len(ts) - 1
+        assert np.array_equal(r.series["voltage"], ts.voltage)

@@ -110,8 +110,8 @@ def _versions() -> dict:
 
 
 def _warm() -> bool:
-    """Compile the numba loop in a worker and import what a task runs, before any task (once per process; part
-    of bringing the cluster up)."""
+    """Load the numba loops (MuJoCo's and the vectorised analytic one) in a worker and import what a task runs,
+    before any task (once per process; part of bringing the cluster up)."""
     import wmr_mj.engines.metrics  # noqa: F401
     import wmr_mj.engines.mujoco_engine  # noqa: F401
     import wmr_mj.plant  # noqa: F401
@@ -119,6 +119,10 @@ def _warm() -> bool:
     from wmr_mj.engines.compiled_linear import available
 
     reuse_freed_memory()
+    if available():
+        from wmr_mj.engines.batch_analytic_loop import warm
+
+        warm()
     return available()
 
 

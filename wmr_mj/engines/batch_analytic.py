@@ -1,11 +1,11 @@
-"""The analytic engine vectorised over samples: many runs of one reference in one numpy loop.
+"""The analytic engine vectorised over samples: many runs of one reference in one loop.
 
 :class:`~wmr_mj.engines.analytic.AnalyticEngine` runs one sample in a scalar Python loop (RK4 on
-eq. 19 with the voltage held over each control period). Here the same loop runs with numpy arrays
-over the samples, with the operations of the scalar loop in the same order, so every sample's wheel
-states and voltages are bit for bit those of the one-run engine. The samples of one batch share the
-reference, the feedforward, the robot and the timing; each has its own gain ``K``, supply limit and
-start pose (the factors of gain, saturation and offset studies).
+eq. 19 with the voltage held over each control period). Here the same loop runs over ticks and samples
+in one compiled call (:mod:`wmr_mj.engines.batch_analytic_loop`, numba), with the operations of the scalar
+loop in the same order, so every sample's wheel states and voltages are bit for bit those of the one-run
+engine. The samples of one batch share the reference, the feedforward, the robot and the timing; each has
+its own gain ``K``, supply limit and start pose (the factors of gain, saturation and offset studies).
 
 Memory stays bounded: the loop keeps one chunk of ticks, and the pose of S (``integrate_pose``:
 exact heading, Hermite quadrature of the axle velocity) and the metrics are computed chunk by chunk
@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from wmr_mj.engines.base import DIVERGED_RATE_RAD_S
+from wmr_mj.engines.batch_analytic_loop import run_ticks
 from wmr_mj.engines.setup import ClosedLoopSetup
 from wmr_mj.model.kinematics import axle_from_com, twist_from_wheel_rates, wrap_angle
 
@@ -143,8 +144,10 @@ class BatchRun:
     series: dict | None = None
 
 
-def run_batch(setups: list[ClosedLoopSetup], full: bool = False, path_points: int = 200) -> list[BatchRun]:
-    """Run the samples ``setups`` (one :func:`group_key`) in one vectorised loop; see the module docstring."""
+def run_batch(setups: list[ClosedLoopSetup], full: bool = False, path_points: int = 200,
+              python: bool = False) -> list[BatchRun]:
+    """Run the samples ``setups`` (one :func:`group_key`) in one loop over ticks and samples (compiled:
+    :mod:`wmr_mj.engines.batch_analytic_loop`; ``python=True`` runs its uncompiled body); see the module docstring."""
     if not setups:
         return []
     s0 = setups[0]
@@ -161,65 +164,30 @@ def run_batch(setups: list[ClosedLoopSetup], full: bool = False, path_points: in
     hs = s0.control_period_s / nsub
     h2, h6 = 0.5 * hs, hs / 6.0
     laws = [tracking_law(s) for s in setups]
-    Ks = np.array([law.K.ravel() for law in laws])
-    k00, k01, k02, k03, k10, k11, k12, k13 = (np.ascontiguousarray(Ks[:, i]) for i in range(8))
+    Ks = np.ascontiguousarray([law.K.ravel() for law in laws], dtype=float)
     vmax = np.array([np.inf if law.supply_voltage_v is None else float(law.supply_voltage_v) for law in laws])
     saturated = bool(np.isfinite(vmax).any())
-    law0 = laws[0]  # the tick's six reference numbers as Python floats, as the scalar law reads them
-    ref = np.hstack([law0.q2_ref, law0.q2dot_ref, law0.v_ff]).tolist()
-    qr = np.full(S, float(s0.initial_q2[0])); ql = np.full(S, float(s0.initial_q2[1]))
-    wr = np.full(S, float(s0.initial_q2dot[0])); wl = np.full(S, float(s0.initial_q2dot[1]))
+    law0 = laws[0]  # the reference and feedforward of every tick (one per batch: group_key)
+    ref = np.ascontiguousarray(np.hstack([law0.q2_ref, law0.q2dot_ref, law0.v_ff]), dtype=float)
+    state = np.empty((4, S))
+    state[0], state[1] = float(s0.initial_q2[0]), float(s0.initial_q2[1])
+    state[2], state[3] = float(s0.initial_q2dot[0]), float(s0.initial_q2dot[1])
     alive = np.ones(S, bool)
     k_done = np.full(S, n)
     post = _Post(setups, Minv, full, path_points)
     chunk_ticks = max(16, CHUNK_ELEMENTS // S)
     rec = np.empty((chunk_ticks + 1, 6, S))
-    row0 = 0  # tick of rec[0]
+    minv = np.array([m00, m01, m10, m11])
+    row0, k, resume = 0, 0, False  # row0: tick of rec[0]
     with np.errstate(all="ignore"):
-        for k in range(n + 1):
-            qr_d, ql_d, wr_d, wl_d, ffr, ffl = ref[k]
-            e0, e1, e2, e3 = qr_d - qr, ql_d - ql, wr_d - wr, wl_d - wl
-            vr = ffr + k00 * e0 + k01 * e1 + k02 * e2 + k03 * e3
-            vl = ffl + k10 * e0 + k11 * e1 + k12 * e2 + k13 * e3
-            if saturated:
-                vr = np.minimum(np.maximum(vr, -vmax), vmax)
-                vl = np.minimum(np.maximum(vl, -vmax), vmax)
-            r = rec[k - row0]
-            r[0], r[1], r[2], r[3], r[4], r[5] = qr, ql, wr, wl, vr, vl
-            done = k == n or not alive.any()
-            if done or k - row0 == chunk_ticks:
-                post.chunk(rec[: k - row0 + 1], row0, k_done)
-                rec[0] = rec[k - row0]
-                row0 = k
+        while True:
+            k, done = run_ticks(k, resume, n, row0, chunk_ticks, ref, Ks, vmax, saturated, state, alive, k_done, rec,
+                                minv, cc, ke, nsub, hs, h2, h6, DIVERGED_RATE_RAD_S, python=python)
+            post.chunk(rec[: k - row0 + 1], row0, k_done)
             if done:
                 break
-            for _ in range(nsub):
-                # the scalar loop's expressions, each evaluated once ((vr - cr) is the same number in both rows)
-                dw = wr - wl
-                xr, xl = vr - (cc * wl * dw + ke * wr), vl - (-cc * wr * dw + ke * wl)
-                a1r = m00 * xr + m01 * xl; a1l = m10 * xr + m11 * xl
-                br, bl = wr + h2 * a1r, wl + h2 * a1l
-                dw = br - bl
-                xr, xl = vr - (cc * bl * dw + ke * br), vl - (-cc * br * dw + ke * bl)
-                a2r = m00 * xr + m01 * xl; a2l = m10 * xr + m11 * xl
-                cr_, cl_ = wr + h2 * a2r, wl + h2 * a2l
-                dw = cr_ - cl_
-                xr, xl = vr - (cc * cl_ * dw + ke * cr_), vl - (-cc * cr_ * dw + ke * cl_)
-                a3r = m00 * xr + m01 * xl; a3l = m10 * xr + m11 * xl
-                dr, dl = wr + hs * a3r, wl + hs * a3l
-                dw = dr - dl
-                xr, xl = vr - (cc * dl * dw + ke * dr), vl - (-cc * dr * dw + ke * dl)
-                a4r = m00 * xr + m01 * xl; a4l = m10 * xr + m11 * xl
-                qr = qr + h6 * (wr + 2.0 * br + 2.0 * cr_ + dr)
-                ql = ql + h6 * (wl + 2.0 * bl + 2.0 * cl_ + dl)
-                wr = wr + h6 * (a1r + 2.0 * a2r + 2.0 * a3r + a4r)
-                wl = wl + h6 * (a1l + 2.0 * a2l + 2.0 * a3l + a4l)
-            bad = alive & ~((np.abs(wr) < DIVERGED_RATE_RAD_S) & (np.abs(wl) < DIVERGED_RATE_RAD_S))
-            if bad.any():
-                k_done[bad] = k
-                alive &= ~bad
-                for a in (qr, ql, wr, wl):
-                    a[~alive] = 0.0  # frozen: their rows after k_done are never used
+            rec[0] = rec[k - row0]
+            row0, resume = k, True
     return post.results(k_done, nsub)
 
 
@@ -236,7 +204,7 @@ class _Post:
         self.xa0 = np.array([a[0] for a in axle0])
         self.ya0 = np.array([a[1] for a in axle0])
         self.phi0 = np.array([s.initial_pose[2] for s in setups])
-        self.dist = np.empty((S, n + 1))
+        self.dist = np.empty((n + 1, S))  # tick-major: each chunk's rows are one contiguous block
         self.sum_ix, self.sum_iy = np.zeros(S), np.zeros(S)
         self.mx = {k: np.zeros(S) for k in ("ex", "ey", "volt", "rate", "head")}
         self.pick = np.unique(np.linspace(0, n, min(path_points, n + 1)).round().astype(int))
@@ -252,11 +220,10 @@ class _Post:
         ticks = np.arange(row0, row0 + m)
         valid = ticks[:, None] <= k_done[None, :]                     # (m, S): rows the sample ran
         t = tk.t[row0: row0 + m]
-        q2 = np.stack([rec[:, 0], rec[:, 1]], axis=-1)                 # (m, S, 2)
-        q2dot = np.stack([rec[:, 2], rec[:, 3]], axis=-1)
+        q2dot = np.stack([rec[:, 2], rec[:, 3]], axis=-1)              # (m, S, 2)
         volt = np.stack([rec[:, 4], rec[:, 5]], axis=-1)
         phi0 = self.phi0[None, :]
-        phi = phi0 + twist_from_wheel_rates(q2[..., 0] - self.q2_0[0], q2[..., 1] - self.q2_0[1], p)[1]
+        phi = phi0 + twist_from_wheel_rates(rec[:, 0] - self.q2_0[0], rec[:, 1] - self.q2_0[1], p)[1]
         v, w = twist_from_wheel_rates(q2dot[..., 0], q2dot[..., 1], p)
         c, sn = np.cos(phi), np.sin(phi)
         if m > 1:
@@ -287,19 +254,23 @@ class _Post:
         ex = pose_x[sl] - ref[:, 0:1]
         ey = pose_y[sl] - ref[:, 1:2]
         dist = np.hypot(ex, ey)
-        ok = valid[sl]
-        self.dist[:, row0 + first: row0 + m] = dist.T
+        ok = None if int(k_done.min()) >= row0 + m - 1 else valid[sl]  # None: every sample ran every row
+        self.dist[row0 + first: row0 + m] = dist
         mx = self.mx
-        for key, arr in (("ex", np.abs(ex)), ("ey", np.abs(ey)), ("volt", np.abs(volt[sl]).max(axis=-1)),
-                         ("rate", np.abs(q2dot[sl]).max(axis=-1)),
+        # maxima are exact whatever the order: |V| and |q2'| as the larger of the two wheels' (no reduction
+        # over a length-2 axis), the rows after a sample's last tick masked only when there are any
+        for key, arr in (("ex", np.abs(ex)), ("ey", np.abs(ey)),
+                         ("volt", np.maximum(np.abs(rec[sl, 4]), np.abs(rec[sl, 5]))),
+                         ("rate", np.maximum(np.abs(rec[sl, 2]), np.abs(rec[sl, 3]))),
                          ("head", np.abs(wrap_angle(phi[sl] - ref[:, 2:3])))):
             if arr.size:
-                mx[key] = np.maximum(mx[key], np.where(ok, arr, 0.0).max(axis=0))
+                mx[key] = np.maximum(mx[key], (arr if ok is None else np.where(ok, arr, 0.0)).max(axis=0))
         pk = self.pick[(self.pick >= row0 + first) & (self.pick < row0 + m)] - row0
         if pk.size:
-            self.path_rows.append((pk + row0, t[pk], pose_x[pk], pose_y[pk], self.dist[:, pk + row0].T))
+            self.path_rows.append((pk + row0, t[pk], pose_x[pk], pose_y[pk], self.dist[pk + row0]))
         if not self.full:
             return
+        q2 = np.stack([rec[:, 0], rec[:, 1]], axis=-1)
         for j in range(S):
             kd = int(k_done[j])
             if self.full:
@@ -313,20 +284,20 @@ class _Post:
     def results(self, k_done: np.ndarray, nsub: int) -> list[BatchRun]:
         out = []
         n = self.setups[0].n_ticks
+        rows = self.path_rows or [(np.zeros(0, int), np.zeros(0), *(np.zeros((0, len(self.setups))),) * 3)]
+        ticks, t, x, y, dd = (np.concatenate(a) for a in zip(*rows))
         for j in range(len(self.setups)):
             kd = int(k_done[j])
-            dist = self.dist[j, : kd + 1]
+            dist = np.ascontiguousarray(self.dist[: kd + 1, j])  # contiguous: np.mean sums as the one-run engine
             mx = self.mx
             metrics = {"max_abs_ex_m": mx["ex"][j].item(), "max_abs_ey_m": mx["ey"][j].item(),
                        "max_dist_m": float(np.max(dist)), "rms_dist_m": float(np.sqrt(np.mean(dist**2))),
                        "final_dist_m": float(dist[-1]), "max_abs_voltage_v": mx["volt"][j].item(),
                        "sim_time_s": float(self.tk.t[kd]), "max_abs_wheel_rate_rad_s": mx["rate"][j].item(),
                        "max_abs_heading_error_rad": mx["head"][j].item(), "completed": kd == n}
-            path = {"t_s": [], "x_m": [], "y_m": [], "dist_m": []}
-            for ticks, t, x, y, dd in self.path_rows:
-                keep = ticks <= kd
-                path["t_s"] += t[keep].tolist(); path["x_m"] += x[keep, j].tolist()
-                path["y_m"] += y[keep, j].tolist(); path["dist_m"] += dd[keep, j].tolist()
+            keep = ticks <= kd
+            path = {"t_s": t[keep].tolist(), "x_m": x[keep, j].tolist(), "y_m": y[keep, j].tolist(),
+                    "dist_m": dd[keep, j].tolist()}
             series = None
             if self.full:
                 series = {k: np.concatenate(v) for k, v in self.series[j].items()}

@@ -1,0 +1,151 @@
+"""The tick loop of :mod:`wmr_mj.engines.batch_analytic`, compiled: every sample's law and RK4 in one numba call.
+
+Per control tick ``k`` and sample ``j``, exactly the operations of
+:class:`~wmr_mj.engines.analytic.AnalyticEngine` in the same order: the SQS law (eq. 26) ``V = v_ff +
+K (x_ref - x)`` summed left to right and clipped to the supply, recorded; then ``nsub`` RK4 substeps of
+eq. 19 (``q2'' = M_R^-1 (V - C_R(q2'))``, the voltage held) and the divergence check on the wheel rates.
+Only additions, subtractions, multiplications and comparisons of doubles, which numba (no fast-math, so no
+fused multiply-adds or reassociation) evaluates as IEEE 754 prescribes, as numpy and the scalar engine do:
+the wheel states and voltages are bit for bit the one-run engine's (``tests/test_campaign_fast_paths.py``).
+
+A sample that diverged is frozen: its later rows hold zeros, which the post-processing never reads (it
+masks the rows after the sample's last tick). The loop returns to Python every ``chunk_ticks`` ticks for
+the pose and the metrics of the chunk.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wmr_mj.engines import compiled_linear
+
+__all__ = ["run_ticks", "warm"]
+
+
+def _run_ticks(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state, alive, k_done, rec,
+               minv, cc, ke, nsub, hs, h2, h6, diverged):  # pragma: no cover - compiled (the Python body is tested too)
+    m00, m01, m10, m11 = minv[0], minv[1], minv[2], minv[3]
+    S = state.shape[1]
+    k = k0
+    while True:
+        r = k - row0
+        qr_d, ql_d, wr_d, wl_d, ffr, ffl = ref[k, 0], ref[k, 1], ref[k, 2], ref[k, 3], ref[k, 4], ref[k, 5]
+        any_alive = False
+        if not resume:  # the law and the record of tick k (done before the last return when resuming)
+            for j in range(S):
+                if not alive[j]:
+                    for q in range(6):
+                        rec[r, q, j] = 0.0
+                    continue
+                any_alive = True
+                qr, ql, wr, wl = state[0, j], state[1, j], state[2, j], state[3, j]
+                e0, e1, e2, e3 = qr_d - qr, ql_d - ql, wr_d - wr, wl_d - wl
+                vr = ffr + K[j, 0] * e0 + K[j, 1] * e1 + K[j, 2] * e2 + K[j, 3] * e3
+                vl = ffl + K[j, 4] * e0 + K[j, 5] * e1 + K[j, 6] * e2 + K[j, 7] * e3
+                if saturated:  # np.minimum(np.maximum(v, -vmax), vmax), NaN kept
+                    lo, hi = -vmax[j], vmax[j]
+                    if vr < lo:
+                        vr = lo
+                    if vr > hi:
+                        vr = hi
+                    if vl < lo:
+                        vl = lo
+                    if vl > hi:
+                        vl = hi
+                rec[r, 0, j], rec[r, 1, j], rec[r, 2, j], rec[r, 3, j] = qr, ql, wr, wl
+                rec[r, 4, j], rec[r, 5, j] = vr, vl
+            if k == n or not any_alive:
+                return k, True
+            if r == chunk_ticks:
+                return k, False
+        resume = False
+        for j in range(S):
+            if not alive[j]:
+                continue
+            qr, ql, wr, wl = state[0, j], state[1, j], state[2, j], state[3, j]
+            vr, vl = rec[r, 4, j], rec[r, 5, j]
+            for _ in range(nsub):
+                dw = wr - wl
+                xr, xl = vr - (cc * wl * dw + ke * wr), vl - (-cc * wr * dw + ke * wl)
+                a1r = m00 * xr + m01 * xl
+                a1l = m10 * xr + m11 * xl
+                br, bl = wr + h2 * a1r, wl + h2 * a1l
+                dw = br - bl
+                xr, xl = vr - (cc * bl * dw + ke * br), vl - (-cc * br * dw + ke * bl)
+                a2r = m00 * xr + m01 * xl
+                a2l = m10 * xr + m11 * xl
+                cr_, cl_ = wr + h2 * a2r, wl + h2 * a2l
+                dw = cr_ - cl_
+                xr, xl = vr - (cc * cl_ * dw + ke * cr_), vl - (-cc * cr_ * dw + ke * cl_)
+                a3r = m00 * xr + m01 * xl
+                a3l = m10 * xr + m11 * xl
+                dr, dl = wr + hs * a3r, wl + hs * a3l
+                dw = dr - dl
+                xr, xl = vr - (cc * dl * dw + ke * dr), vl - (-cc * dr * dw + ke * dl)
+                a4r = m00 * xr + m01 * xl
+                a4l = m10 * xr + m11 * xl
+                qr = qr + h6 * (wr + 2.0 * br + 2.0 * cr_ + dr)
+                ql = ql + h6 * (wl + 2.0 * bl + 2.0 * cl_ + dl)
+                wr = wr + h6 * (a1r + 2.0 * a2r + 2.0 * a3r + a4r)
+                wl = wl + h6 * (a1l + 2.0 * a2l + 2.0 * a3l + a4l)
+            state[0, j], state[1, j], state[2, j], state[3, j] = qr, ql, wr, wl
+            if not (abs(wr) < diverged and abs(wl) < diverged):
+                k_done[j] = k
+                alive[j] = False
+        k += 1
+
+
+if compiled_linear.available():
+    import numba
+
+    _kernel = numba.njit(cache=True, nogil=True)(_run_ticks)
+else:  # pragma: no cover - numba is a dependency; WMR_MJ_NO_COMPILED=1 runs the same body in Python (slow)
+    _kernel = _run_ticks
+
+
+def run_ticks(k0: int, resume: bool, n: int, row0: int, chunk_ticks: int, ref: np.ndarray, K: np.ndarray,
+              vmax: np.ndarray, saturated: bool, state: np.ndarray, alive: np.ndarray, k_done: np.ndarray,
+              rec: np.ndarray, minv: np.ndarray, cc: float, ke: float, nsub: int, hs: float, h2: float, h6: float,
+              diverged: float, python: bool = False) -> tuple[int, bool]:
+    """Run ticks from ``k0`` until tick ``n``, until no sample is alive, or until row ``chunk_ticks`` of ``rec``
+    (tick ``row0 + chunk_ticks``) is recorded; returns ``(k, done)``, the last tick recorded.
+
+    Parameters
+    ----------
+    k0, resume : int, bool
+        First tick; ``resume``: its law and record are in ``rec[k0 - row0]`` already (the call that returned
+        at a full chunk), only its integration is left.
+    ref : ndarray, shape (n + 1, 6)
+        Reference wheel angles [rad] and rates [rad/s] (right, left) and the feedforward voltages [V] per tick.
+    K : ndarray, shape (S, 8)
+        Each sample's gain, row-major ``K[0, :4], K[1, :4]`` [V/rad, V s/rad].
+    vmax : ndarray, shape (S,)
+        Supply limit per sample [V] (``inf``: none); used when ``saturated``.
+    state : ndarray, shape (4, S)
+        ``theta_r, theta_l`` [rad], ``theta_r', theta_l'`` [rad/s]; advanced in place.
+    alive, k_done : ndarray, shape (S,)
+        Samples still running, and each sample's last tick (set when it diverges); updated in place.
+    rec : ndarray, shape (chunk_ticks + 1, 6, S)
+        Record rows (tick minus ``row0``): wheel states and the two voltages.
+    minv : ndarray, shape (4,)
+        ``M_R^-1`` row-major [rad/(s^2 V)]; ``cc``, ``ke``: ``C_R``'s Coriolis and back-EMF coefficients.
+    nsub, hs, h2, h6 : int, float
+        RK4 substeps per tick and their step, half step and sixth [s].
+    diverged : float
+        Wheel rate beyond which a sample counts as diverged [rad/s].
+    python : bool
+        Run the uncompiled body (for tests).
+    """
+    fn = _run_ticks if python else _kernel
+    k, done = fn(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state, alive, k_done, rec, minv, cc, ke,
+                 nsub, hs, h2, h6, diverged)
+    return int(k), bool(done)
+
+
+def warm() -> bool:
+    """Load (or compile, the first time on a machine) the kernel: one tick of one sample. Returns whether
+    the compiled kernel is in use."""
+    run_ticks(0, False, 0, 0, 1, np.zeros((1, 6)), np.zeros((1, 8)), np.full(1, np.inf), False, np.zeros((4, 1)),
+              np.ones(1, bool), np.zeros(1, np.int64), np.empty((2, 6, 1)), np.zeros(4), 0.0, 0.0, 1, 1e-3, 5e-4,
+              1e-3 / 6.0, 1e6)
+    return _kernel is not _run_ticks

@@ -218,9 +218,10 @@ def _doc(r: dict, cmd: str) -> str:
          "handles thousands of workers. The results are one Parquet file per batch in `DIR/results.parquet/`, "
          "written by the client as batches arrive: at 200 path points per row a million rows take about 3 GB, "
          "and the client writes a few hundred rows per second per batch comfortably. Beyond that (many thousands "
-         "of workers, or results larger than the client's disk) the workers should write their batches "
-         "themselves to a shared folder or an object store (fsspec URLs such as `s3://bucket/campaign/`), "
-         "which the same dataset layout allows; that is not built yet.", ""]
+         "of workers, or results larger than the client's disk) `wmr-mj sweep --worker-writes` has the workers "
+         "write their batches themselves into the same dataset on a filesystem they share, and send the client "
+         "only what the summary counts; object stores are reached through a mounted filesystem (a Parquet part "
+         "is renamed into place, which `s3://` does not do atomically).", ""]
     return "\n".join(L)
 
 

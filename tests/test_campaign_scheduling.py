@@ -142,3 +142,66 @@ def test_the_summary_kept_during_a_sweep_counts_the_results_file(tmp_path):
     assert (tally.rows, tally.steps, tally.status["ok"], len(tally.ids)) == (10, 20000, summary["ok"], 5)
     tally.add([{"sample_id": 99, "status": "error", "robot_steps": 0}])
     assert (tally.rows, tally.status["error"], len(tally.ids)) == (11, summary["error"] + 1, 6)
+
+
+def test_first_order_indices_need_64_samples_and_separate_a_factor_from_noise():
+    import numpy as np
+
+    from wmr_mj.campaign.analysis import SOBOL_MIN_SAMPLES, sensitivity
+
+    rng = np.random.default_rng(0)
+
+    def rows(n):
+        x1, x2 = rng.permutation(n) / n, rng.uniform(size=n)
+        return [{"a": a, "b": b, "status": "ok", "m": a} for a, b in zip(x1, x2)]  # the metric is factor a
+
+    assert SOBOL_MIN_SAMPLES == 64
+    few = sensitivity(rows(63), ["a", "b"], "m", sobol=True)
+    assert all("sobol_first_order" not in s for s in few)
+    enough = {s["factor"]: s for s in sensitivity(rows(64), ["a", "b"], "m", sobol=True)}
+    # ranks 1..64 in 8 bins of 8 consecutive ranks: the variance of the bin means over that of the ranks
+    ranks = np.arange(1, 65)
+    expect = np.var(ranks.reshape(8, 8).mean(axis=1)) / np.var(ranks)
+    assert enough["a"]["sobol_first_order"] == pytest.approx(expect, rel=1e-12) and expect > 0.98
+    assert enough["b"]["sobol_first_order"] < 0.4 and enough["a"]["spearman_rho"] == pytest.approx(1.0)
+    assert all("sobol_first_order" not in s for s in sensitivity(rows(64), ["a", "b"], "m", sobol=False))
+
+
+def test_a_batch_written_again_replaces_its_part_and_resume_sees_worker_parts(tmp_path):
+    from wmr_mj.campaign.store import PartWriter, ResultStore
+    from wmr_mj.campaign.worker import Item, error_row
+
+    camp = _campaign(tmp_path, samples=4, duration=1.0)
+    (tmp_path / "out").mkdir()
+    store = ResultStore(tmp_path / "out", camp)
+    w = store.worker_writer("abc123")
+    rows = [error_row(Item(i, "mujoco", camp.points[i]), "x") for i in range(2)]
+    receipts = w.write_receipts([dict(r) for r in rows], 7)
+    w.write([dict(r) for r in rows], 7)  # the same batch rerun after its worker died: the same file again
+    assert sorted(p.name for p in (tmp_path / "out" / "results.parquet").iterdir()) == ["part-000007-wabc123.parquet"]
+    assert [r["sample_id"] for r in receipts] == [0, 1] and all(r["written"] for r in receipts)
+    assert set(receipts[0]) == {"sample_id", "engine", "status", "robot_steps", "wall_time_s", "error", "max_dist_m",
+                                "written"}
+    again = ResultStore(tmp_path / "out", camp)  # as a resumed sweep opens it
+    assert again.done() == {(0, "mujoco"), (1, "mujoco")}
+    assert again.append([dict(error_row(Item(2, "mujoco", camp.points[2]), "y"))]).name == "part-000008.parquet"
+    assert isinstance(w, PartWriter) and len(read_results(tmp_path / "out").to_pylist()) == 3
+
+
+def test_worker_writes_needs_workers_and_a_folder_they_can_write(tmp_path, capsys):
+    pytest.importorskip("distributed")
+    from wmr_mj.campaign.executor import DaskRunner
+    from wmr_mj.cli import main
+    from wmr_mj.errors import ConfigError
+
+    p = tmp_path / "c.toml"
+    p.write_text(CAMPAIGN.format(samples=2, duration=0.5, engines='["analytic"]', batch_s=0.05))
+    assert main(["sweep", str(p), "--workers", "0", "--worker-writes", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--worker-writes" in err[0] and "Dask workers" in err[0]
+    assert not (tmp_path / "o").exists()
+    with DaskRunner(None, 1) as runner:
+        runner.check_writable(str(tmp_path))
+        with pytest.raises(ConfigError, match=r"--worker-writes: worker tcp://127\.0\.0\.1:\d+ cannot write to .*missing "
+                                              r"\(No such file or directory\)"):
+            runner.check_writable(str(tmp_path / "missing"))

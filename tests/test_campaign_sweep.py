@@ -165,15 +165,22 @@ def test_the_same_rows_serially_on_the_local_cluster_and_on_an_external_cluster(
     camp = _campaign(tmp_path, samples=6)
     outs = {}
     for mode, args in (("serial", ["--workers", "0"]), ("local", ["--workers", "2"]),
-                       ("external", ["--scheduler", dask_cluster])):
+                       ("external", ["--scheduler", dask_cluster]),
+                       ("external-writes", ["--scheduler", dask_cluster, "--worker-writes"])):
         outs[mode] = tmp_path / mode
         code, js = _sweep([str(camp), "--out", str(outs[mode]), "--no-report", *args], capsys)
-        assert code == 0 and js["rows"] == 12, mode
-        assert js["mode"] == {"serial": "serial", "local": "local_cluster", "external": "scheduler"}[mode]
+        assert code == 0 and js["rows"] == 12 and js["ok"] + js["diverged"] + js["error"] == 12, mode
+        assert js["mode"] == {"serial": "serial", "local": "local_cluster", "external": "scheduler",
+                              "external-writes": "scheduler"}[mode]
+        assert js["worker_writes"] == (mode == "external-writes")
     ref = _table(outs["serial"])
     assert ref.num_rows == 12
-    for mode in ("local", "external"):
+    for mode in ("local", "external", "external-writes"):
         assert _table(outs[mode]).equals(ref), mode
+    # the workers wrote every part themselves (named by their run), the client none
+    parts = sorted(p.name for p in (outs["external-writes"] / "results.parquet").iterdir())
+    assert parts and all(p.startswith("part-") and "-w" in p and p.endswith(".parquet") for p in parts), parts
+    assert not any("-w" in p.name for p in (outs["external"] / "results.parquet").iterdir())
     prov = json.loads((outs["external"] / "provenance.json").read_text())
     assert prov["runs"][-1]["mode"] == "scheduler"
 

@@ -22,7 +22,8 @@ __all__ = ["Sweep", "sweep", "SUMMARY_KEYS"]
 #: The summary numbers of a sweep, in the order of ``wmr-mj sweep --json``.
 SUMMARY_KEYS = ("out", "samples", "rows", "ok", "diverged", "error", "elapsed_s", "robot_steps", "robot_steps_per_s")
 #: Names the campaign's own modules give the arguments (the CLI's) -> the API's.
-_API_KEYS = {"--out": "out", "--resume": "resume", "--workers": "workers", "--scheduler": "scheduler"}
+_API_KEYS = {"--out": "out", "--resume": "resume", "--workers": "workers", "--scheduler": "scheduler",
+             "--worker-writes": "worker_writes"}
 
 
 @dataclass
@@ -120,13 +121,16 @@ class Sweep:
         return self.to_arrow().to_pandas()
 
     def to_dict(self) -> dict:
-        """The JSON object of ``wmr-mj sweep --json``: the summary numbers, ``interrupted``, ``complete``, ``mode``."""
+        """The JSON object of ``wmr-mj sweep --json``: the summary numbers, ``interrupted``, ``complete``, ``mode``,
+        ``worker_writes``, ``plan_shipped_s`` (Dask only)."""
         from wmr_mj.output import jsonable
 
         out = {k: self.summary[k] for k in SUMMARY_KEYS}
         out["out"] = None if self.out is None else str(self.out)
         return jsonable({**out, "interrupted": self.interrupted, "complete": self.complete,
-                         "mode": self.summary["mode"]})
+                         "mode": self.summary["mode"], "worker_writes": bool(self.summary.get("worker_writes")),
+                         **({"plan_shipped_s": self.summary["plan_shipped_s"]} if "plan_shipped_s" in self.summary
+                            else {})})
 
     def __repr__(self) -> str:
         state = ", interrupted" if self.interrupted else ""
@@ -159,7 +163,7 @@ def _campaign(campaign):
                       key="campaign")
 
 
-def _check_args(workers, scheduler, resume, report, out) -> None:
+def _check_args(workers, scheduler, resume, report, out, worker_writes=False) -> None:
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
         raise ConfigError(f"must be 0 (in this process) or a number of worker processes, got {workers!r}",
                           key="workers")
@@ -172,10 +176,12 @@ def _check_args(workers, scheduler, resume, report, out) -> None:
         raise ConfigError("a campaign resumes in the folder it ran in: give out=DIR", key="resume")
     if out is None and report:
         raise ConfigError("the report is files: give out=DIR as well", key="report")
+    if worker_writes and out is None:
+        raise ConfigError("the workers write into out: give out=DIR on a filesystem they share", key="worker_writes")
 
 
 def sweep(campaign, out: str | Path | None = None, workers: int = 0, scheduler: str | None = None,
-          resume: bool = False, progress: bool = False, *, report: bool = False) -> Sweep:
+          resume: bool = False, progress: bool = False, *, report: bool = False, worker_writes: bool = False) -> Sweep:
     """Run a robustness campaign: every sample of it on every engine of it.
 
     The controller is designed once on the nominal robot (the campaign's base with its ``[set]``); each sample
@@ -202,6 +208,10 @@ def sweep(campaign, out: str | Path | None = None, workers: int = 0, scheduler: 
     report : bool
         When the campaign is complete, also write ``out/report.md``, its figures and ``out/campaign.rrd``
         (what ``wmr-mj sweep`` does unless ``--no-report``). Needs ``out``.
+    worker_writes : bool
+        The Dask workers write their batches into ``out/results.parquet`` themselves and send back only what the
+        summary counts (``wmr-mj sweep --worker-writes``): for clusters whose results outgrow what one client
+        receives; ``out`` must be on a filesystem every worker sees at the same path (checked on start).
 
     Returns
     -------
@@ -212,7 +222,7 @@ def sweep(campaign, out: str | Path | None = None, workers: int = 0, scheduler: 
     ------
     ConfigError
         A bad campaign or argument, an ``out`` that holds other files (``error.key`` names it: ``campaign``,
-        a factor's key, ``out``, ``workers``, ``scheduler``, ``resume``, ``report``).
+        a factor's key, ``out``, ``workers``, ``scheduler``, ``resume``, ``report``, ``worker_writes``).
     Interrupted
         Ctrl-C (or SIGTERM, when nothing else handles it) during the campaign; ``error.result`` is the
         :class:`Sweep` of the rows that finished (written to ``out`` when given).
@@ -229,7 +239,7 @@ def sweep(campaign, out: str | Path | None = None, workers: int = 0, scheduler: 
     >>> s.to_pandas().groupby("engine")["max_dist_m"].max()  # doctest: +SKIP
     """
     camp = _campaign(campaign)
-    _check_args(workers, scheduler, resume, report, out)
+    _check_args(workers, scheduler, resume, report, out, worker_writes)
     from wmr_mj.campaign.sweep import run_sweep
 
     tmp = None
@@ -238,7 +248,7 @@ def sweep(campaign, out: str | Path | None = None, workers: int = 0, scheduler: 
     folder = Path(out) if out is not None else tmp
     try:
         try:
-            summary, interrupted = run_sweep(camp, folder, workers, scheduler, resume, progress)
+            summary, interrupted = run_sweep(camp, folder, workers, scheduler, resume, progress, worker_writes)
         except ConfigError as e:
             raise e.relabelled(_API_KEYS[e.key]) if e.key in _API_KEYS else e
         result = Sweep(campaign=camp, out=None if tmp is not None else folder, summary=summary,

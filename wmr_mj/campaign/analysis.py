@@ -74,12 +74,19 @@ def _metric_for_ranking(rows: list[dict], metric: str) -> np.ndarray:
     return np.array([r[metric] if r["status"] == "ok" and np.isfinite(r[metric]) else np.inf for r in rows], float)
 
 
+#: Bins of a factor, and the fewest samples per bin, of the given-data first-order index (fewer samples:
+#: the bin means are mostly noise, and ties among failed runs make every factor look alike).
+SOBOL_BINS, SOBOL_PER_BIN = 8, 8
+SOBOL_MIN_SAMPLES = SOBOL_BINS * SOBOL_PER_BIN
+
+
 def sensitivity(rows: list[dict], keys: list[str], metric: str, sobol: bool) -> list[dict]:
     """The factors ranked by their influence on ``metric``.
 
     Spearman's rank correlation of each numeric factor with the metric (diverged runs ranked worst);
-    with a Sobol design also the first-order Sobol index estimated from the data (the variance of the
-    metric's ranks' mean over 8 equal-count bins of the factor, over the ranks' variance).
+    with a Sobol design of at least :data:`SOBOL_MIN_SAMPLES` rows also the first-order Sobol index
+    estimated from the data (the variance of the metric's ranks' mean over 8 equal-count bins of the
+    factor, over the ranks' variance).
     """
     y = stats.rankdata(_metric_for_ranking(rows, metric))
     out = []
@@ -93,9 +100,9 @@ def sensitivity(rows: list[dict], keys: list[str], metric: str, sobol: bool) -> 
             res = stats.spearmanr(x, y)
             rho, p = float(res.statistic), float(res.pvalue)
         item = {"factor": k, "spearman_rho": rho, "p_value": p}
-        if sobol and len(x) >= 16:
+        if sobol and len(x) >= SOBOL_MIN_SAMPLES:
             order = np.argsort(x, kind="stable")
-            groups = np.array_split(y[order], 8)
+            groups = np.array_split(y[order], SOBOL_BINS)
             var = float(np.var(y))
             item["sobol_first_order"] = float(sum(len(g) * (g.mean() - y.mean()) ** 2 for g in groups) / len(y) / var) \
                 if var > 0 else math.nan

@@ -16,6 +16,8 @@ def add_parsers(sub, func) -> None:
                         "in this process")
     p.add_argument("--scheduler", metavar="ADDRESS", help="submit to an existing Dask cluster, e.g. tcp://HOST:8786")
     p.add_argument("--resume", action="store_true", help="continue a stopped campaign in DIR (finished samples kept)")
+    p.add_argument("--worker-writes", action="store_true",
+                   help="the Dask workers write their batches into DIR themselves (DIR on a filesystem they share)")
     p.add_argument("--no-report", action="store_true", help="do not write DIR/report.md and DIR/campaign.rrd")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=func, campaign_command="sweep")

@@ -21,7 +21,7 @@ from collections import defaultdict
 from typing import Iterator
 
 from wmr_mj.campaign.plan import CampaignPlan, is_controller_key
-from wmr_mj.campaign.worker import Item, error_row, run_items
+from wmr_mj.campaign.worker import Item, error_row, run_and_write, run_items
 from wmr_mj.errors import ConfigError
 
 __all__ = ["make_batches", "estimate_item_s", "run_serial", "DaskRunner", "worker_versions", "ALLOWED_FAILURES"]
@@ -126,6 +126,17 @@ def _warm() -> bool:
     return available()
 
 
+def _can_write(folder: str) -> str:
+    """'' when this process can create a file in ``folder``, else why not (run on every worker)."""
+    import tempfile
+
+    try:
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".wmr-mj-probe-"):
+            return ""
+    except OSError as e:
+        return " ".join(f"{e.strerror or e}".split())
+
+
 def worker_versions(client) -> dict:
     """``{worker address: {package: version}}`` of every worker of ``client``."""
     return client.run(_versions)
@@ -205,8 +216,20 @@ class DaskRunner:
         time can start with the workers holding it)."""
         self._shipped = (plan, self.client.scatter(plan, broadcast=True, hash=False))
 
-    def run(self, plan: CampaignPlan, batches: list[list[Item]]) -> Iterator[list[dict]]:
-        """Submit the batches (a few per worker in flight) and yield the rows of each as it finishes."""
+    def check_writable(self, folder: str) -> None:
+        """Every worker can create files in ``folder`` (``--worker-writes``: the results folder must be on a
+        filesystem the workers share, at the same path); a one-line error naming the first that cannot."""
+        ok = self.client.run(_can_write, folder)
+        for addr, err in sorted(ok.items()):
+            if err:
+                raise ConfigError(f"--worker-writes: worker {addr} cannot write to {folder} ({err}); give an --out on "
+                                  f"a filesystem every worker sees at the same path, or leave the writing to this "
+                                  f"process")
+
+    def run(self, plan: CampaignPlan, batches: list[list[Item]], writer=None) -> Iterator[list[dict]]:
+        """Submit the batches (a few per worker in flight) and yield the rows of each as it finishes; with a
+        ``writer`` (:class:`wmr_mj.campaign.store.PartWriter`) the workers write their rows and the rows yielded
+        are their receipts (``written`` true), except the error rows made here."""
         from distributed import as_completed
         from distributed.scheduler import KilledWorker
 
@@ -222,8 +245,8 @@ class DaskRunner:
 
         def submit(batch):
             counter[0] += 1
-            f = client.submit(run_items, plan_box[0], batch, key=f"wmr-mj-batch-{stamp}-{counter[0]}", pure=False,
-                              retries=1)
+            f = client.submit(run_and_write, plan_box[0], batch, writer, counter[0],
+                              key=f"wmr-mj-batch-{stamp}-{counter[0]}", pure=False, retries=1)
             futures[f] = batch
             return f
 

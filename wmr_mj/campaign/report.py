@@ -19,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from wmr_mj.campaign.analysis import OUTCOMES, bins_table, cert_table, numeric_factor, outcome, sensitivity, worst
+from wmr_mj.campaign.analysis import (OUTCOMES, SOBOL_BINS, SOBOL_MIN_SAMPLES, SOBOL_PER_BIN, bins_table, cert_table,
+                                      numeric_factor, outcome, sensitivity, worst)
 from wmr_mj.campaign.spec import Campaign, load_campaign
 from wmr_mj.campaign.store import read_results, success_of
 from wmr_mj.errors import ConfigError
@@ -147,6 +148,10 @@ def _markdown(campaign: Campaign, nums: dict, figs: dict, out: Path) -> str:
                 L.append(f"| `{s['factor']}` | {_fmt(s['spearman_rho'])} | {_fmt(s['p_value'])} |"
                          + (f" {_fmt(s.get('sobol_first_order'))} |" if sob else ""))
             L.append("")
+            if c.method == "sobol" and not sob:
+                L += [f"First-order Sobol indices are not estimated: the estimate from the samples needs at least "
+                      f"{SOBOL_MIN_SAMPLES} rows per engine ({SOBOL_BINS} bins of {SOBOL_PER_BIN}), this campaign has "
+                      f"{n['rows']}.", ""]
         for k in c.factor_keys:
             L += [f"### `{k}`", ""]
             if (e, k) in figs:

@@ -34,10 +34,14 @@ from wmr_mj.errors import ConfigError
 from wmr_mj.output import write_json_atomic
 from wmr_mj.provenance import git_revision, package_versions
 
-__all__ = ["ResultStore", "open_store", "read_results", "RESULTS", "schema_for", "PROVENANCE_PACKAGES"]
+__all__ = ["ResultStore", "PartWriter", "open_store", "read_results", "RESULTS", "RECEIPT_KEYS", "schema_for",
+           "PROVENANCE_PACKAGES"]
 
 RESULTS = "results.parquet"
-_PART = re.compile(r"part-(\d{6,})\.parquet$")
+#: ``part-000012.parquet`` (written by the client) or ``part-000012-w<run>.parquet`` (by a worker, run token).
+_PART = re.compile(r"part-(\d{6,})(?:-w[0-9a-z]+)?\.parquet$")
+#: The fields of a row a worker that wrote its batch itself sends back (the counts of ``summary.json``).
+RECEIPT_KEYS = ("sample_id", "engine", "status", "robot_steps", "wall_time_s", "error")
 PROVENANCE_PACKAGES = ("wmr-mj", "numpy", "scipy", "mujoco", "pyarrow", "dask", "distributed", "numba", "pydantic")
 
 
@@ -71,11 +75,58 @@ def schema_for(campaign: Campaign) -> pa.Schema:
 
 def success_of(row: dict, campaign: Campaign) -> bool:
     """A sample tracks when it ran to the end and, with a threshold, its metric stays below it."""
+    return _success(row, campaign.metric, campaign.success_threshold)
+
+
+def _success(row: dict, metric: str, thr: float | None) -> bool:
     if row["status"] != "ok":
         return False
-    thr = campaign.success_threshold
-    v = row.get(campaign.metric)
+    v = row.get(metric)
     return thr is None or (v is not None and not math.isnan(v) and v <= thr)
+
+
+class PartWriter:
+    """Writes rows as one part of ``results.parquet`` (one row group), atomically: under a hidden name, then
+    renamed. Picklable, so that a worker writes its own batch (``sweep --worker-writes``).
+
+    Parameters
+    ----------
+    folder : str
+        ``DIR/results.parquet``, absolute (the same path on every worker).
+    campaign : Campaign
+        For the schema, the metric and the success threshold.
+    token : str
+        Names this sweep's worker parts (``part-<batch>-w<token>.parquet``): a batch a worker reruns after a
+        crash writes the same file again, a resumed campaign's parts never collide with the earlier ones.
+    """
+
+    def __init__(self, folder: str, campaign: Campaign, token: str = ""):
+        self.folder, self.token = folder, token
+        self.schema = schema_for(campaign)
+        self.strings = {f.key for f in campaign.factors if self.schema.field(f.key).type == pa.string()}
+        self.metric, self.threshold = campaign.metric, campaign.success_threshold
+
+    def write(self, rows: list[dict], number: int) -> Path:
+        """Write ``rows`` as part ``number`` (its name carries the token when there is one); returns its path."""
+        for r in rows:
+            r["success"] = _success(r, self.metric, self.threshold)
+            for k in self.strings:
+                v = r.get(k)
+                if not isinstance(v, str):
+                    r[k] = json.dumps(v)
+        table = pa.Table.from_pylist(rows, schema=self.schema)
+        final = Path(self.folder) / (f"part-{number:06d}-w{self.token}.parquet" if self.token else
+                                     f"part-{number:06d}.parquet")
+        tmp = final.with_name(f".{final.name}.{os.getpid()}.partial")
+        pq.write_table(table, tmp, row_group_size=max(1, len(rows)))
+        os.replace(tmp, final)
+        return final
+
+    def write_receipts(self, rows: list[dict], number: int) -> list[dict]:
+        """Write ``rows`` (on a worker) and return what the client counts: :data:`RECEIPT_KEYS`, the metric and
+        ``written``."""
+        self.write(rows, number)
+        return [{**{k: r.get(k) for k in (*RECEIPT_KEYS, self.metric)}, "written": True} for r in rows]
 
 
 class ResultStore:
@@ -85,32 +136,28 @@ class ResultStore:
         self.out, self.campaign = out, campaign
         self.dir = out / RESULTS
         self.dir.mkdir(exist_ok=True)
-        self.schema = schema_for(campaign)
-        self._strings = {f.key for f in campaign.factors if self.schema.field(f.key).type == pa.string()}
+        self._writer = PartWriter(str(self.dir.resolve()), campaign)
+        self.schema = self._writer.schema
         existing = [int(m.group(1)) for p in self.dir.iterdir() if (m := _PART.match(p.name))]
+        self._any = bool(existing)
         self._next = max(existing, default=0) + 1
+
+    def worker_writer(self, token: str) -> PartWriter:
+        """The writer workers use for their own batches (``--worker-writes``), named by ``token``."""
+        return PartWriter(str(self.dir.resolve()), self.campaign, token)
 
     def done(self) -> set[tuple[int, str]]:
         """``(sample_id, engine)`` of every row already written."""
-        if self._next == 1:
+        if not self._any:
             return set()
         t = read_results(self.out, columns=["sample_id", "engine"])
         return set(zip(t.column("sample_id").to_pylist(), t.column("engine").to_pylist()))
 
     def append(self, rows: list[dict]) -> Path:
         """Write ``rows`` as one new part (one row group), atomically."""
-        for r in rows:
-            r["success"] = success_of(r, self.campaign)
-            for k in self._strings:
-                v = r.get(k)
-                if not isinstance(v, str):
-                    r[k] = json.dumps(v)
-        table = pa.Table.from_pylist(rows, schema=self.schema)
-        final = self.dir / f"part-{self._next:06d}.parquet"
-        tmp = self.dir / f".{final.name}.partial"
-        pq.write_table(table, tmp, row_group_size=max(1, len(rows)))
-        os.replace(tmp, final)
+        final = self._writer.write(rows, self._next)
         self._next += 1
+        self._any = True
         return final
 
 

@@ -101,10 +101,16 @@ def _plan(campaign: Campaign, items: list[Item]) -> CampaignPlan:
 
 
 def run_sweep(campaign: Campaign, out: Path, workers: int, scheduler: str | None, resume: bool,
-              progress: bool) -> tuple[dict, bool]:
-    """Run (or resume) ``campaign`` into ``out``; returns the summary and whether it was interrupted."""
+              progress: bool, worker_writes: bool = False) -> tuple[dict, bool]:
+    """Run (or resume) ``campaign`` into ``out``; returns the summary and whether it was interrupted.
+
+    ``worker_writes``: on Dask, the workers write their batches into ``out/results.parquet`` themselves
+    (``out`` on a filesystem they share, checked on start) and send back only what the summary counts."""
     mode = {"mode": "serial" if workers == 0 and scheduler is None else ("scheduler" if scheduler else "local_cluster"),
-            "workers": workers, "scheduler": scheduler}
+            "workers": workers, "scheduler": scheduler, "worker_writes": bool(worker_writes)}
+    if worker_writes and mode["mode"] == "serial":
+        raise ConfigError("needs Dask workers (workers > 0 or a scheduler); in this process the rows are written "
+                          "here anyway", key="worker_writes")
     store: ResultStore = open_store(out, campaign, resume, mode)
     done = store.done()
     items = [Item(i, e, campaign.points[i]) for i in range(campaign.samples) for e in campaign.engines
@@ -122,7 +128,9 @@ def run_sweep(campaign: Campaign, out: Path, workers: int, scheduler: str | None
     def consume(rows_iter):
         nonlocal steps_now
         for rows in rows_iter:
-            store.append(rows)
+            mine = [r for r in rows if not r.get("written")]  # the receipts of --worker-writes are on disk already
+            if mine:
+                store.append(mine)
             tally.add(rows)
             steps_now += sum(int(r["robot_steps"]) for r in rows)
             bar.update(rows)
@@ -143,11 +151,15 @@ def run_sweep(campaign: Campaign, out: Path, workers: int, scheduler: str | None
             with DaskRunner(scheduler, n) as runner:
                 info = dict(runner.info)
                 batches = make_batches(campaign, items, runner.info.get("workers", n))
+                writer = None
+                if worker_writes:
+                    writer = store.worker_writer(f"{os.getpid():x}{time.time_ns() % 36 ** 6:x}")
+                    runner.check_writable(writer.folder)
                 t_ship = time.perf_counter()
                 runner.ship(plan)
                 info["plan_shipped_s"] = time.perf_counter() - t_ship
                 t_run = time.perf_counter()  # time running samples, after the cluster is up and holds the plan
-                consume(runner.run(plan, batches))
+                consume(runner.run(plan, batches, writer))
                 t_end = time.perf_counter()  # before the cluster stops
     except KeyboardInterrupt:
         interrupted = True

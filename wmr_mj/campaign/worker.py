@@ -30,7 +30,7 @@ import numpy as np
 from wmr_mj.campaign.plan import CampaignPlan, sample_setup
 from wmr_mj.engines.metrics import run_metrics
 
-__all__ = ["Item", "run_items", "METRIC_COLUMNS", "PATH_POINTS", "error_row", "reuse_freed_memory"]
+__all__ = ["Item", "run_items", "run_and_write", "METRIC_COLUMNS", "PATH_POINTS", "error_row", "reuse_freed_memory"]
 
 #: Metric columns of every row (the keys of metrics.json but the wall time, which is its own column).
 METRIC_COLUMNS = ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m", "rms_dist_m", "final_dist_m", "max_abs_voltage_v",
@@ -240,6 +240,13 @@ def run_items(plan: CampaignPlan, items: list[Item]) -> list[dict]:
         except Exception as e:  # noqa: BLE001 - a sample whose run raises is an error row with the message
             rows.append(error_row(it, _one_line(e), time.perf_counter() - t0))
     return rows
+
+
+def run_and_write(plan: CampaignPlan, items: list[Item], writer=None, number: int = 0) -> list[dict]:
+    """The task of a batch: :func:`run_items`, and with a ``writer`` (:class:`wmr_mj.campaign.store.PartWriter`,
+    ``--worker-writes``) the rows written here as part ``number`` and only their receipts returned."""
+    rows = run_items(plan, items)
+    return rows if writer is None else writer.write_receipts(rows, number)
 
 
 def format_traceback() -> str:  # pragma: no cover - debugging aid for the logs of a worker

@@ -16,7 +16,7 @@ __all__ = ["cmd_sweep", "cmd_league"]
 EXIT_INTERRUPTED = 130
 #: API argument -> the command line's name for it (in error messages).
 _SWEEP_KEYS = {"out": "--out", "workers": "--workers", "scheduler": "--scheduler", "resume": "--resume",
-               "campaign": "CAMPAIGN", "report": "--no-report"}
+               "campaign": "CAMPAIGN", "report": "--no-report", "worker_writes": "--worker-writes"}
 _LEAGUE_KEYS = {"out": "--out", "controllers": "--controllers", "scenarios": "SCENARIO", "engine": "--engine",
                 "record": "--no-recordings", "workers": "--workers"}
 
@@ -43,7 +43,7 @@ def cmd_sweep(args) -> int:
     interrupted = False
     try:
         s = sweep(campaign, out, workers, args.scheduler, args.resume, progress_enabled(args),
-                  report=not args.no_report)
+                  report=not args.no_report, worker_writes=args.worker_writes)
     except Interrupted as e:
         s, interrupted = e.result, True
     except ConfigError as e:

@@ -75,6 +75,31 @@ def test_unknown_keys_go_to_the_one_run_analytic_engine():
     assert not batch_analytic.supports(build_closed_loop(stressed, emit_warnings=False))
 
 
+def _assert_batch_metrics(batch: dict, one: dict) -> None:
+    """Every metric a campaign row keeps; bit for bit but the sums in tick order (1e-15 relative)."""
+    assert set(METRIC_COLUMNS) <= set(batch)
+    for k, v in batch.items():
+        if k in batch_analytic.SUMMED_KEYS:
+            assert v == pytest.approx(one[k], rel=1e-13, abs=1e-300), k
+        else:
+            assert v == one[k], k
+
+
+def test_batch_metrics_do_not_depend_on_the_batch():
+    """Nine samples in one batch and the first eight in another (other chunk lengths): the same numbers."""
+    base = apply_overrides(load_scenario("paper_circle"), ["simulation.duration_s=2.0", "controller.supply_voltage_v=12"])
+    plan = CampaignPlan(base)
+    setups = [sample_setup(plan.controller(sc), sc) for sc in
+              (plan.scenario({"simulation.initial_offset_y_m": y, "simulation.initial_offset_phi_rad": y})
+               for y in (0.0, 0.03, -0.2, 0.01, 0.05, 0.1, -0.1, 0.2, 0.3))]
+    nine, eight = batch_analytic.run_batch(setups), batch_analytic.run_batch(setups[:8])
+    assert [a.metrics for a in nine[:8]] == [b.metrics for b in eight]
+    limited = [r.metrics["time_at_supply_limit_s"] for r in nine]
+    assert max(limited) > 0.0  # the 12 V supply is reached: the time at the limit is really summed
+    for s, r in zip(setups[:3], nine):
+        _assert_batch_metrics(r.metrics, run_metrics(AnalyticEngine().run(s), 0.0))
+
+
 def test_batch_analytic_is_the_one_run_engine_bit_for_bit():
     base = apply_overrides(load_scenario("paper_circle"), ["simulation.duration_s=2.0"])
     plan = CampaignPlan(base)
@@ -92,9 +117,7 @@ def test_batch_analytic_is_the_one_run_engine_bit_for_bit():
         ts = AnalyticEngine().run(s)
         for f in ("q2", "q2dot", "voltage", "pose"):
             assert np.array_equal(r.series[f], getattr(ts, f)), f
-        m = run_metrics(ts, 0.0)
-        m = {k: m[k] for k in r.metrics}  # the tracking metrics a campaign row keeps
-        assert set(METRIC_COLUMNS) <= set(r.metrics) and r.metrics == m
+        _assert_batch_metrics(r.metrics, run_metrics(ts, 0.0))
 
 
 def test_batch_analytic_diverging_and_saturated_samples():
@@ -116,9 +139,7 @@ def test_batch_analytic_diverging_and_saturated_samples():
             assert r.completed == ts.completed and r.k_done == len(ts) - 1
             for f in ("q2", "q2dot", "voltage", "pose"):
                 assert np.array_equal(r.series[f], getattr(ts, f)), f
-            m = run_metrics(ts, 0.0)
-            m = {k: m[k] for k in r.metrics}  # the tracking metrics a campaign row keeps
-            assert set(METRIC_COLUMNS) <= set(r.metrics) and r.metrics == m
+            _assert_batch_metrics(r.metrics, run_metrics(ts, 0.0))
     assert not batch_analytic.run_batch(setups)[0].completed  # 1.5 ms is beyond the control-rate limit
 
 

@@ -205,3 +205,28 @@ def test_worker_writes_needs_workers_and_a_folder_they_can_write(tmp_path, capsy
         with pytest.raises(ConfigError, match=r"--worker-writes: worker tcp://127\.0\.0\.1:\d+ cannot write to .*missing "
                                               r"\(No such file or directory\)"):
             runner.check_writable(str(tmp_path / "missing"))
+
+
+def test_a_row_holds_every_metric_of_the_run_it_reproduces(tmp_path, capsys):
+    """The row of a MuJoCo sample against ``metrics.json`` of its reproducing ``wmr-mj run`` (the report's
+    command): every metric of the run is a column, with the run's value (the campaign's plant reuse and compiled
+    loop change nothing)."""
+    import json
+    import shlex
+
+    from wmr_mj.campaign.report import run_command
+    from wmr_mj.campaign.sweep import run_sweep
+    from wmr_mj.campaign.worker import METRIC_COLUMNS
+    from wmr_mj.cli import main
+
+    camp = _campaign(tmp_path, samples=2, duration=0.5)
+    run_sweep(camp, tmp_path / "c", 0, None, False, False)
+    rows = read_results(tmp_path / "c").to_pylist()
+    cmd = shlex.split(run_command(camp, rows[1]))
+    assert cmd[:2] == ["wmr-mj", "run"]
+    assert main([*cmd[1:], "--out", str(tmp_path / "alone"), "--no-mcap", "--no-rrd", "--no-figures", "--json"]) == 0
+    capsys.readouterr()
+    m = json.loads((tmp_path / "alone" / "metrics.json").read_text())["metrics"]
+    assert set(m) - set(METRIC_COLUMNS) == {"wall_time_s", "completed"}  # both are columns of their own
+    assert {k: rows[1][k] for k in METRIC_COLUMNS} == {k: m[k] for k in METRIC_COLUMNS}
+    assert rows[1]["completed"] == m["completed"] and m["electrical_energy_j"] > 0

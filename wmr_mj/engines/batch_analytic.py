@@ -11,7 +11,12 @@ Memory stays bounded: the loop keeps one chunk of ticks, and the pose of S (``in
 exact heading, Hermite quadrature of the axle velocity) and the metrics are computed chunk by chunk
 with the same numpy operations as the one-run engine, so the poses and every maximum are identical;
 the distance error of every tick is kept (one float per tick and sample) so that ``rms_dist_m`` is
-the same ``np.mean`` as the one-run engine's. ``tests/test_campaign_fast_paths.py`` compares them.
+the same ``np.mean`` as the one-run engine's. The comparison metrics
+(:mod:`wmr_mj.engines.comparison_metrics`) are accumulated per sample in tick order
+(:func:`~wmr_mj.engines.batch_analytic_loop.chunk_metrics`): their maxima are the one-run engine's, their
+sums (:data:`SUMMED_KEYS`) differ from numpy's pairwise sums by about 1e-15 relative and do not depend on
+the batch; a sample that diverged gets them from the one-run engine (which stops at the same tick).
+``tests/test_campaign_fast_paths.py`` compares them.
 """
 
 from __future__ import annotations
@@ -24,12 +29,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from wmr_mj.engines.base import DIVERGED_RATE_RAD_S
-from wmr_mj.engines.batch_analytic_loop import run_ticks
+from wmr_mj.engines.batch_analytic_loop import ACC_KEYS, chunk_metrics, run_ticks
 from wmr_mj.engines.setup import ClosedLoopSetup
 from wmr_mj.model.kinematics import axle_from_com, twist_from_wheel_rates, wrap_angle
 
 __all__ = ["BatchRun", "run_batch", "supports", "group_key", "bytes_per_sample", "KNOWN_KEYS", "unknown_keys",
-           "tracking_law"]
+           "tracking_law", "SUMMED_KEYS"]
+
+#: Metrics of a completed sample that are sums in tick order here and pairwise sums (numpy) in the one-run
+#: engine: equal to about 1e-15 relative, and the same whatever the batch. Every other metric is bit for bit.
+SUMMED_KEYS = ("rms_along_track_m", "iae_along_track_m_s", "rms_cross_track_m", "iae_cross_track_m_s",
+               "rms_heading_error_rad", "iae_heading_error_rad_s", "electrical_energy_j", "time_at_supply_limit_s")
 
 #: Ticks times samples per chunk of the loop's record (small enough for the post-processing to stay in cache).
 CHUNK_ELEMENTS = 32768
@@ -174,7 +184,7 @@ def run_batch(setups: list[ClosedLoopSetup], full: bool = False, path_points: in
     state[2], state[3] = float(s0.initial_q2dot[0]), float(s0.initial_q2dot[1])
     alive = np.ones(S, bool)
     k_done = np.full(S, n)
-    post = _Post(setups, Minv, full, path_points)
+    post = _Post(setups, Minv, full, path_points, vmax, python)
     chunk_ticks = max(16, CHUNK_ELEMENTS // S)
     rec = np.empty((chunk_ticks + 1, 6, S))
     minv = np.array([m00, m01, m10, m11])
@@ -188,15 +198,22 @@ def run_batch(setups: list[ClosedLoopSetup], full: bool = False, path_points: in
                 break
             rec[0] = rec[k - row0]
             row0, resume = k, True
-    return post.results(k_done, nsub)
+    runs = post.results(k_done, nsub)
+    for s, r in zip(setups, runs):
+        if not r.completed:  # the reference's tangent at a diverged run's last tick is one-sided: the one-run engine
+            from wmr_mj.engines.analytic import AnalyticEngine  # (it stops at the same tick) gives them exactly
+            from wmr_mj.engines.comparison_metrics import comparison_metrics
+
+            r.metrics.update(comparison_metrics(AnalyticEngine().run(s)))
+    return runs
 
 
 class _Post:
     """Pose of S and metrics, chunk by chunk, with the operations of ``integrate_pose`` and ``run_metrics``."""
 
-    def __init__(self, setups, Minv, full, path_points):
+    def __init__(self, setups, Minv, full, path_points, vmax, python=False):
         s0 = setups[0]
-        self.setups, self.Minv, self.full = setups, Minv, full
+        self.setups, self.Minv, self.full, self.python = setups, Minv, full, python
         self.model, self.p, self.tk = s0.model, s0.model.params, s0.ticks
         n, S = s0.n_ticks, len(setups)
         self.q2_0 = (float(s0.initial_q2[0]), float(s0.initial_q2[1]))
@@ -210,6 +227,19 @@ class _Post:
         self.pick = np.unique(np.linspace(0, n, min(path_points, n + 1)).round().astype(int))
         self.path_rows: list = []
         self.series = [{"q2": [], "q2dot": [], "voltage": [], "pose": []} for _ in setups] if full else None
+        # comparison metrics (wmr_mj.engines.comparison_metrics): the reference's tangent as track_errors takes it
+        # over the whole run, the quasi-static current's constants, the supply limit's threshold
+        ref, t = self.tk.pose[: n + 1], self.tk.t[: n + 1]
+        vx, vy = (np.gradient(ref[:, i], t) for i in (0, 1)) if n > 0 else (np.zeros(1), np.zeros(1))
+        speed = np.hypot(vx, vy)
+        moving = speed > 1e-12
+        self.tx = np.where(moving, vx / np.where(moving, speed, 1.0), np.cos(ref[:, 2]))
+        self.ty = np.where(moving, vy / np.where(moving, speed, 1.0), np.sin(ref[:, 2]))
+        plant = s0.plant
+        self.nkb = np.ascontiguousarray(np.broadcast_to(plant.robot.N * np.asarray(plant.K_b_Vs, float), (2,)))
+        self.ra = np.ascontiguousarray(np.broadcast_to(np.asarray(plant.R_a_ohm, float), (2,)))
+        self.vlim = np.asarray(vmax, float) * (1.0 - 1e-9)
+        self.acc = np.zeros((len(ACC_KEYS), S))
 
     def chunk(self, rec: np.ndarray, row0: int, k_done: np.ndarray) -> None:
         """Ticks ``row0 .. row0 + len(rec) - 1`` of every sample (the first one already done unless row0 = 0),
@@ -250,9 +280,12 @@ class _Post:
         pose_x = (self.xa0[None, :] + cx) + d * c
         pose_y = (self.ya0[None, :] + cy) + d * sn
         sl = slice(first, m)
-        ref = tk.pose[row0 + first: row0 + m]
-        ex = pose_x[sl] - ref[:, 0:1]
-        ey = pose_y[sl] - ref[:, 1:2]
+        ref_all = tk.pose[row0: row0 + m]
+        ex_all, ey_all = pose_x - ref_all[:, 0:1], pose_y - ref_all[:, 1:2]
+        head_all = wrap_angle(phi - ref_all[:, 2:3])
+        chunk_metrics(first, row0, k_done, ex_all, ey_all, head_all, self.tx[row0: row0 + m], self.ty[row0: row0 + m],
+                      t, rec, self.nkb, self.ra, self.vlim, self.acc, python=self.python)
+        ex, ey = ex_all[sl], ey_all[sl]
         dist = np.hypot(ex, ey)
         ok = None if int(k_done.min()) >= row0 + m - 1 else valid[sl]  # None: every sample ran every row
         self.dist[row0 + first: row0 + m] = dist
@@ -262,7 +295,7 @@ class _Post:
         for key, arr in (("ex", np.abs(ex)), ("ey", np.abs(ey)),
                          ("volt", np.maximum(np.abs(rec[sl, 4]), np.abs(rec[sl, 5]))),
                          ("rate", np.maximum(np.abs(rec[sl, 2]), np.abs(rec[sl, 3]))),
-                         ("head", np.abs(wrap_angle(phi[sl] - ref[:, 2:3])))):
+                         ("head", np.abs(head_all[sl]))):
             if arr.size:
                 mx[key] = np.maximum(mx[key], (arr if ok is None else np.where(ok, arr, 0.0)).max(axis=0))
         pk = self.pick[(self.pick >= row0 + first) & (self.pick < row0 + m)] - row0
@@ -281,6 +314,20 @@ class _Post:
                     se["voltage"].append(volt[first:mj, j])
                     se["pose"].append(np.column_stack([pose_x[first:mj, j], pose_y[first:mj, j], phi[first:mj, j]]))
 
+    def _comparison(self, j: int, kd: int) -> dict:
+        """The comparison metrics of sample ``j`` (its last tick ``kd``) from the accumulators: the maxima are the
+        one-run engine's; the RMS, IAE, energy and time at the limit are sums in tick order (numpy's are pairwise),
+        equal to about 1e-15 relative."""
+        a = dict(zip(ACC_KEYS, self.acc[:, j].tolist()))
+        rows = kd + 1
+        out = {k: a[k] for k in ("max_abs_along_track_m", "max_abs_cross_track_m", "iae_along_track_m_s",
+                                 "iae_cross_track_m_s", "iae_heading_error_rad_s", "electrical_energy_j",
+                                 "max_abs_current_a", "time_at_supply_limit_s")}
+        out["rms_along_track_m"] = float(np.sqrt(a["sum_along2"] / rows))
+        out["rms_cross_track_m"] = float(np.sqrt(a["sum_cross2"] / rows))
+        out["rms_heading_error_rad"] = float(np.sqrt(a["sum_head2"] / rows))
+        return out
+
     def results(self, k_done: np.ndarray, nsub: int) -> list[BatchRun]:
         out = []
         n = self.setups[0].n_ticks
@@ -294,7 +341,8 @@ class _Post:
                        "max_dist_m": float(np.max(dist)), "rms_dist_m": float(np.sqrt(np.mean(dist**2))),
                        "final_dist_m": float(dist[-1]), "max_abs_voltage_v": mx["volt"][j].item(),
                        "sim_time_s": float(self.tk.t[kd]), "max_abs_wheel_rate_rad_s": mx["rate"][j].item(),
-                       "max_abs_heading_error_rad": mx["head"][j].item(), "completed": kd == n}
+                       "max_abs_heading_error_rad": mx["head"][j].item(), "completed": kd == n,
+                       **self._comparison(j, kd)}
             keep = ticks <= kd
             path = {"t_s": t[keep].tolist(), "x_m": x[keep, j].tolist(), "y_m": y[keep, j].tolist(),
                     "dist_m": dd[keep, j].tolist()}

@@ -19,7 +19,7 @@ import numpy as np
 
 from wmr_mj.engines import compiled_linear
 
-__all__ = ["run_ticks", "warm"]
+__all__ = ["run_ticks", "chunk_metrics", "warm", "ACC_KEYS"]
 
 
 def _run_ticks(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state, alive, k_done, rec,
@@ -95,12 +95,59 @@ def _run_ticks(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state,
         k += 1
 
 
+#: Rows of the accumulator of :func:`chunk_metrics`, per sample.
+ACC_KEYS = ("max_abs_along_track_m", "max_abs_cross_track_m", "sum_along2", "sum_cross2", "sum_head2",
+            "iae_along_track_m_s", "iae_cross_track_m_s", "iae_heading_error_rad_s", "electrical_energy_j",
+            "max_abs_current_a", "time_at_supply_limit_s")
+
+
+def _chunk_metrics(first, row0, k_done, ex, ey, head, tx, ty, t, rec, nkb, ra, vlim, acc):  # pragma: no cover
+    m, S = ex.shape
+    for j in range(S):
+        kd = k_done[j]
+        for i in range(first, m):  # the rows of the chunk not seen before, up to the sample's last tick
+            if row0 + i > kd:
+                break
+            along = ex[i, j] * tx[i] + ey[i, j] * ty[i]
+            cross = -ex[i, j] * ty[i] + ey[i, j] * tx[i]
+            acc[0, j] = max(acc[0, j], abs(along))
+            acc[1, j] = max(acc[1, j], abs(cross))
+            acc[2, j] += along * along
+            acc[3, j] += cross * cross
+            acc[4, j] += head[i, j] * head[i, j]
+            for w in range(2):
+                acc[9, j] = max(acc[9, j], abs((rec[i, 4 + w, j] - nkb[w] * rec[i, 2 + w, j]) / ra[w]))
+        for i in range(0, m - 1):  # the intervals (row i, row i + 1) of the chunk that the sample ran
+            if row0 + i + 1 > kd:
+                break
+            d = t[i + 1] - t[i]
+            a0 = abs(ex[i, j] * tx[i] + ey[i, j] * ty[i])
+            a1 = abs(ex[i + 1, j] * tx[i + 1] + ey[i + 1, j] * ty[i + 1])
+            c0 = abs(-ex[i, j] * ty[i] + ey[i, j] * tx[i])
+            c1 = abs(-ex[i + 1, j] * ty[i + 1] + ey[i + 1, j] * tx[i + 1])
+            acc[5, j] += d * (a1 + a0) / 2.0
+            acc[6, j] += d * (c1 + c0) / 2.0
+            acc[7, j] += d * (abs(head[i + 1, j]) + abs(head[i, j])) / 2.0
+            vmax_abs = 0.0
+            for w in range(2):
+                v = rec[i, 4 + w, j]
+                i0 = (v - nkb[w] * rec[i, 2 + w, j]) / ra[w]
+                i1 = (v - nkb[w] * rec[i + 1, 2 + w, j]) / ra[w]
+                acc[8, j] += d * v * 0.5 * (i0 + i1)
+                acc[9, j] = max(acc[9, j], abs(i1))
+                vmax_abs = max(vmax_abs, abs(v))
+            if vmax_abs >= vlim[j]:
+                acc[10, j] += d
+
+
 if compiled_linear.available():
     import numba
 
     _kernel = numba.njit(cache=True, nogil=True)(_run_ticks)
+    _metrics_kernel = numba.njit(cache=True, nogil=True)(_chunk_metrics)
 else:  # pragma: no cover - numba is a dependency; WMR_MJ_NO_COMPILED=1 runs the same body in Python (slow)
     _kernel = _run_ticks
+    _metrics_kernel = _chunk_metrics
 
 
 def run_ticks(k0: int, resume: bool, n: int, row0: int, chunk_ticks: int, ref: np.ndarray, K: np.ndarray,
@@ -140,6 +187,38 @@ def run_ticks(k0: int, resume: bool, n: int, row0: int, chunk_ticks: int, ref: n
     k, done = fn(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state, alive, k_done, rec, minv, cc, ke,
                  nsub, hs, h2, h6, diverged)
     return int(k), bool(done)
+
+
+def chunk_metrics(first: int, row0: int, k_done: np.ndarray, ex: np.ndarray, ey: np.ndarray, head: np.ndarray,
+                  tx: np.ndarray, ty: np.ndarray, t: np.ndarray, rec: np.ndarray, nkb: np.ndarray, ra: np.ndarray,
+                  vlim: np.ndarray, acc: np.ndarray, python: bool = False) -> None:
+    """Add one chunk's rows ``first..m-1`` and intervals to each sample's comparison metrics (see
+    :mod:`wmr_mj.engines.comparison_metrics`), in tick order, so each sample's sums are the same whatever the
+    batch and its chunks.
+
+    Parameters
+    ----------
+    first, row0 : int
+        First new row of the chunk (0 or 1) and the tick of its row 0.
+    k_done : ndarray, shape (S,)
+        Each sample's last tick (rows and intervals after it are left out).
+    ex, ey, head : ndarray, shape (m, S)
+        Position error of S [m] and heading error [rad] at the chunk's rows.
+    tx, ty : ndarray, shape (m,)
+        Unit tangent of the reference path at those ticks (``track_errors``).
+    t : ndarray, shape (m,)
+        Times of the rows [s].
+    rec : ndarray, shape (>= m, 6, S)
+        The loop's record (wheel rates in rows 2, 3 [rad/s], voltages in 4, 5 [V]).
+    nkb, ra : ndarray, shape (2,)
+        ``N K_b`` [V s/rad] and ``R_a`` [ohm] per side (right, left): the quasi-static current of eq. 18.
+    vlim : ndarray, shape (S,)
+        The voltage at which a motor counts as at the supply limit [V] (``inf`` without a supply limit).
+    acc : ndarray, shape (len(ACC_KEYS), S)
+        Accumulators (:data:`ACC_KEYS`), updated in place.
+    """
+    (_chunk_metrics if python else _metrics_kernel)(first, row0, k_done, ex, ey, head, tx, ty, t, rec, nkb, ra, vlim,
+                                                    acc)
 
 
 def warm() -> bool:

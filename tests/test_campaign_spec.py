@@ -144,6 +144,14 @@ BAD = [
      + '[factors."plant.scale.r_m"]\nuniform = [0.98, 1.02]\n', "plant.scale.r_m: also set in [plant.robot]"),
     ("a plant sample the analytic engine cannot run", BASE.replace('"simulation.duration_s" = 1.0', '"simulation.duration_s" = 1.0\n"model.variant" = "paper_as_printed"')
      + '[factors."plant.payload_kg"]\nuniform = [1.0, 10.0]\n', "is not a valid scenario: model.variant: the analytic plant with [plant]"),
+    # a payload that would tip the robot over backwards: found before any model is built
+    ("a payload that tips the robot", BASE.replace('engines = ["analytic"]', 'engines = ["mujoco"]').replace(
+        '"simulation.duration_s" = 1.0', '"simulation.duration_s" = 1.0\n"plant.payload_kg" = 40.0')
+     + '[factors."plant.payload_com_m"]\nvalues = [[0.2, 0.0, 0.1], [-0.6, 0.0, 0.1]]\n',
+     # (37.76 kg at 0.1523 m and 40 kg at -0.6 m: (37.76 * 0.1523 - 40 * 0.6) / 77.76 = -0.2347 m)
+     "sample 1 (plant.payload_com_m = [-0.6, 0.0, 0.1]) is not a valid scenario: plant.payload_com_m: with the payload "
+     "the centre of mass lies -0.2347 m ahead of the axle, not between the axle and the castor (0.45 m): the robot "
+     "would tip over"),
 ]
 
 

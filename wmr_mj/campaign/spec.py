@@ -319,6 +319,10 @@ def _validate_samples(camp: Campaign) -> None:
             sc = camp.sample_scenario(i)
             if "analytic" in camp.engines:  # what the reduced model cannot express (as --engine analytic)
                 check_analytic_scenario(sc)
+            if "mujoco" in camp.engines:  # a robot that would tip over (found before any model is built)
+                from wmr_mj.plant.builder import check_support
+
+                check_support(sc)
         except ConfigError as e:
             vals = ", ".join(f"{k} = {v!r}" for k, v in pt.items())
             raise ConfigError(f"factors: sample {i} ({vals}) is not a valid scenario: {e}") from None

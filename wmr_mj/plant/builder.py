@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -174,6 +175,39 @@ def _apply_overrides(spec, mj: dict) -> None:
         _apply_contact(g, vals.get("solref"), vals.get("solimp"))
 
 
+@lru_cache(maxsize=1)
+def _xml_castor_x_m() -> float:
+    """Where ``mjcf/wmr.xml`` mounts the castor, ahead of the axle [m]."""
+    return float(mujoco.MjSpec.from_file(str(mjcf_dir() / "scene.xml")).site("castor_mount").pos[0])
+
+
+def check_support(scenario, xml_castor_x_m: float | None = None) -> float:
+    """The castor's mount ahead of the axle [m] (``mujoco.castor_x_m`` or the MJCF's), after checking that the
+    robot stands: its centre of mass, with a ``[plant]`` payload, lies between the axle and the castor.
+
+    Cheap (no model is compiled), so that a campaign checks every sample before anything runs.
+
+    Raises
+    ------
+    ConfigError
+        ``mujoco.castor_x_m`` not ahead of the centre of mass, or ``plant.payload_com_m`` putting it outside
+        the wheels' and the castor's support: the robot would tip over.
+    """
+    _, plant, mj, _, _ = _scenario_parts(scenario)
+    p = plant.robot
+    x_c = float(mj["castor_x_m"]) if "castor_x_m" in mj else (
+        _xml_castor_x_m() if xml_castor_x_m is None else xml_castor_x_m)
+    if x_c <= p.com_ahead_of_axle_m:
+        raise ConfigError(f"mujoco.castor_x_m: the castor at {x_c:.4g} m is not ahead of the robot's centre of mass "
+                          f"({p.com_ahead_of_axle_m:.4g} m ahead of the axle): the robot would tip over backwards")
+    if plant.payload_kg > 0:
+        x_g = float(plant.first_moment_kgm[0]) / plant.mass_kg
+        if not 0.0 < x_g < x_c:
+            raise ConfigError(f"plant.payload_com_m: with the payload the centre of mass lies {x_g:.4g} m ahead of the "
+                              f"axle, not between the axle and the castor ({x_c:.4g} m): the robot would tip over")
+    return x_c
+
+
 # ------------------------------------------------------------------------- builder
 def build_spec(scenario=None) -> "mujoco.MjSpec":
     """The robot-on-floor spec of ``scenario`` (``None``: the packaged paper_circle), not compiled.
@@ -219,15 +253,7 @@ def build_spec(scenario=None) -> "mujoco.MjSpec":
            else float(spec.site("P").pos[2]) + xml_r)
     spec.site("S").pos = [scenario.robot.d_m, 0.0, 0.0]   # S: the design's tracked point (a point of the task)
     spec.site("P").pos = [p.platform_com_ahead_of_axle_m, 0.0, z_P - r]
-    x_c = float(mj["castor_x_m"]) if "castor_x_m" in mj else float(spec.site("castor_mount").pos[0])
-    if x_c <= p.com_ahead_of_axle_m:
-        raise ConfigError(f"mujoco.castor_x_m: the castor at {x_c:.4g} m is not ahead of the robot's centre of mass "
-                          f"({p.com_ahead_of_axle_m:.4g} m ahead of the axle): the robot would tip over backwards")
-    if plant.payload_kg > 0:
-        x_g = float(plant.first_moment_kgm[0]) / plant.mass_kg
-        if not 0.0 < x_g < x_c:
-            raise ConfigError(f"plant.payload_com_m: with the payload the centre of mass lies {x_g:.4g} m ahead of the "
-                              f"axle, not between the axle and the castor ({x_c:.4g} m): the robot would tip over")
+    x_c = check_support(scenario, float(spec.site("castor_mount").pos[0]))
     spec.site("castor_mount").pos = [x_c, 0.0, -r]
     plate = spec.geom("chassis_plate")
     plate.pos = [p.platform_com_ahead_of_axle_m, 0.0, z_P - r]

@@ -179,3 +179,104 @@ def test_batch_loop_compiled_is_its_python_body_and_diverged_samples_stop_the_lo
         ts = AnalyticEngine().run(s)
         assert r.completed == ts.completed and r.k_done == len(ts) - 1
         assert np.array_equal(r.series["voltage"], ts.voltage)
+
+
+# ---- the batch kernel on hand-made inputs (both its compiled form and its Python body)
+def _kernel_inputs(S=2, n=3, chunk=8, vmax=np.inf):
+    from wmr_mj.engines.batch_analytic_loop import ACC_KEYS  # noqa: F401 - the module loads
+
+    ref = np.zeros((n + 1, 6))
+    K = np.zeros((S, 8))
+    state = np.zeros((4, S))
+    return dict(k0=0, resume=False, n=n, row0=0, chunk_ticks=chunk, ref=ref, K=K, vmax=np.full(S, float(vmax)),
+                saturated=bool(np.isfinite(vmax)), state=state, alive=np.ones(S, bool), k_done=np.full(S, n),
+                rec=np.full((chunk + 1, 6, S), np.nan), minv=np.array([1.0, 0.0, 0.0, 1.0]), cc=0.0, ke=0.0, nsub=1,
+                hs=1e-3, h2=5e-4, h6=1e-3 / 6.0, diverged=100.0)
+
+
+@pytest.mark.parametrize("python", [False, True], ids=["compiled", "python"])
+def test_batch_kernel_law_clips_both_sides_and_records_each_tick(python):
+    from wmr_mj.engines.batch_analytic_loop import run_ticks
+
+    a = _kernel_inputs(vmax=5.0)
+    a["minv"] = np.array([1.0, 0.5, 0.25, 1.0])          # an asymmetric M_R^-1 [rad/(s^2 V)]: the order of its entries
+    a["K"][1] = [1.0, 2.0, 0.0, 0.0, 0.0, 0.0, 3.0, 4.0]  # sample 1: V = v_ff + K (x_ref - x)
+    a["state"][:, 1] = [0.5, 0.25, 0.1, -0.2]              # sample 1's wheel angles and rates
+    a["ref"][:, 4], a["ref"][:, 5] = [7.0, 1.0, 1.0, 1.0], [-9.0, -1.0, -1.0, -1.0]  # beyond 5 V at tick 0
+    k, done = run_ticks(**a, python=python)
+    assert (k, done) == (3, True)
+    assert a["rec"][0, 4:, 0].tolist() == [5.0, -5.0]      # clipped at +5 and -5
+    # tick 0 of sample 1: 7 + 1 (0 - 0.5) + 2 (0 - 0.25) = 6 -> 5; -9 + 3 (0 - 0.1) + 4 (0 + 0.2) = -8.5 -> -5
+    assert a["rec"][0, 4:, 1].tolist() == [5.0, -5.0]
+    assert a["rec"][0, :4, 1].tolist() == [0.5, 0.25, 0.1, -0.2]
+    assert a["rec"][1, 4, 0] == 1.0 and a["rec"][1, 5, 0] == -1.0  # within the supply: unclipped
+    # sample 0 from rest with (5, -5) V held for 1 ms, no C_R: q2'' = M_R^-1 V = (2.5, -3.75) rad/s^2, so
+    # q2' = (2.5e-3, -3.75e-3) rad/s and q2 = (1.25e-6, -1.875e-6) rad (RK4 exact for constant acceleration)
+    assert a["rec"][1, 2:4, 0].tolist() == pytest.approx([2.5e-3, -3.75e-3], rel=1e-12)
+    assert a["rec"][1, 0:2, 0].tolist() == pytest.approx([1.25e-6, -1.875e-6], rel=1e-12)
+
+
+@pytest.mark.parametrize("python", [False, True], ids=["compiled", "python"])
+def test_batch_kernel_one_wheel_diverging_stops_the_sample_and_all_stopped_ends_the_loop(python):
+    from wmr_mj.engines.batch_analytic_loop import run_ticks
+
+    a = _kernel_inputs(n=50)
+    a["state"][2] = [99.0, 97.5]     # the right wheels just under the 100 rad/s bound, the left ones at rest
+    a["ref"][:, 4] = 2000.0          # 2 kV on the right wheels only: +2 rad/s per tick
+    k, done = run_ticks(**a, python=python)
+    assert a["k_done"].tolist() == [0, 1]  # sample 0 crossed in tick 0's hold (right wheel only), sample 1 in tick 1's
+    assert not a["alive"].any() and (k, done) == (2, True)  # tick 2 found nobody alive: the loop ended there
+
+
+@pytest.mark.parametrize("python", [False, True], ids=["compiled", "python"])
+def test_batch_kernel_returns_at_a_full_chunk_and_resumes_with_the_integration(python):
+    from wmr_mj.engines.batch_analytic_loop import run_ticks
+
+    full = _kernel_inputs(n=10, chunk=16)
+    full["ref"][:, 4] = np.linspace(1.0, 2.0, 11)
+    run_ticks(**full, python=python)
+    a = _kernel_inputs(n=10, chunk=4)
+    a["ref"][:] = full["ref"]
+    rows, k, resume, row0 = [], 0, False, 0
+    while True:
+        k, done = run_ticks(**{**a, "k0": k, "resume": resume, "row0": row0}, python=python)
+        rows.append(a["rec"][: k - row0 + 1].copy())
+        if done:
+            break
+        assert k - row0 == 4  # returned at the full chunk, its integration left for the next call
+        a["rec"][0] = a["rec"][k - row0]
+        row0, resume = k, True
+    stitched = np.concatenate([rows[0]] + [r[1:] for r in rows[1:]])
+    assert len(rows) == 3 and np.array_equal(stitched, full["rec"][:11])
+
+
+def test_batch_kernels_are_compiled_release_the_gil_and_warm_compiles_what_a_batch_uses():
+    from wmr_mj.engines import batch_analytic_loop as bl
+
+    if not compiled_linear.available():
+        pytest.skip("numba is not installed")
+    assert bl.warm() is True
+    loop, metrics = bl.kernels(False)
+    assert loop is not bl._run_ticks and metrics is not bl._chunk_metrics
+    assert bl.kernels(True) == (bl._run_ticks, bl._chunk_metrics)
+    assert loop.targetoptions["nogil"] and metrics.targetoptions["nogil"]  # workers' event loops run beside them
+    base = apply_overrides(load_scenario("paper_circle"), ["simulation.duration_s=0.1"])
+    plan = CampaignPlan(base)
+    sc = plan.scenario({})
+    batch_analytic.run_batch([sample_setup(plan.controller(sc), sc)] * 2)
+    assert len(loop.signatures) == 1  # the warm-up compiled the one specialisation a batch calls
+
+
+def test_batch_analytic_over_many_chunks_is_the_one_run_engine(monkeypatch):
+    """Chunks of 16 ticks (the record handed to the post-processing 125 times): the same runs and metrics."""
+    monkeypatch.setattr(batch_analytic, "CHUNK_ELEMENTS", 16)
+    base = apply_overrides(load_scenario("paper_circle"), ["simulation.duration_s=1.0", "controller.supply_voltage_v=12"])
+    plan = CampaignPlan(base)
+    setups = [sample_setup(plan.controller(sc), sc) for sc in
+              (plan.scenario({"simulation.initial_offset_y_m": y}) for y in (0.0, 0.04, -0.1))]
+    for s, r in zip(setups, batch_analytic.run_batch(setups, full=True)):
+        ts = AnalyticEngine().run(s)
+        for f in ("q2", "q2dot", "voltage", "pose"):
+            assert np.array_equal(r.series[f], getattr(ts, f)), f
+        _assert_batch_metrics(r.metrics, run_metrics(ts, 0.0))
+        assert r.metrics["time_at_supply_limit_s"] > 0.0

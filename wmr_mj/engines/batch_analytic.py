@@ -211,7 +211,7 @@ def run_batch(setups: list[ClosedLoopSetup], full: bool = False, path_points: in
 class _Post:
     """Pose of S and metrics, chunk by chunk, with the operations of ``integrate_pose`` and ``run_metrics``."""
 
-    def __init__(self, setups, Minv, full, path_points, vmax, python=False):
+    def __init__(self, setups, Minv, full, path_points, vmax, python):
         s0 = setups[0]
         self.setups, self.Minv, self.full, self.python = setups, Minv, full, python
         self.model, self.p, self.tk = s0.model, s0.model.params, s0.ticks

@@ -8,8 +8,8 @@ Only additions, subtractions, multiplications and comparisons of doubles, which 
 fused multiply-adds or reassociation) evaluates as IEEE 754 prescribes, as numpy and the scalar engine do:
 the wheel states and voltages are bit for bit the one-run engine's (``tests/test_campaign_fast_paths.py``).
 
-A sample that diverged is frozen: its later rows hold zeros, which the post-processing never reads (it
-masks the rows after the sample's last tick). The loop returns to Python every ``chunk_ticks`` ticks for
+A sample that diverged is frozen: its later rows are not written, and the post-processing never reads them
+(it masks the rows after the sample's last tick). The loop returns to Python every ``chunk_ticks`` ticks for
 the pose and the metrics of the chunk.
 """
 
@@ -19,7 +19,7 @@ import numpy as np
 
 from wmr_mj.engines import compiled_linear
 
-__all__ = ["run_ticks", "chunk_metrics", "warm", "ACC_KEYS"]
+__all__ = ["run_ticks", "chunk_metrics", "kernels", "warm", "ACC_KEYS"]
 
 
 def _run_ticks(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state, alive, k_done, rec,
@@ -33,9 +33,7 @@ def _run_ticks(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state,
         any_alive = False
         if not resume:  # the law and the record of tick k (done before the last return when resuming)
             for j in range(S):
-                if not alive[j]:
-                    for q in range(6):
-                        rec[r, q, j] = 0.0
+                if not alive[j]:  # its rows after its last tick are never read
                     continue
                 any_alive = True
                 qr, ql, wr, wl = state[0, j], state[1, j], state[2, j], state[3, j]
@@ -150,10 +148,15 @@ else:  # pragma: no cover - numba is a dependency; WMR_MJ_NO_COMPILED=1 runs the
     _metrics_kernel = _chunk_metrics
 
 
+def kernels(python: bool) -> tuple:
+    """``(tick loop, chunk metrics)``: the compiled functions, or with ``python`` their Python bodies."""
+    return (_run_ticks, _chunk_metrics) if python else (_kernel, _metrics_kernel)
+
+
 def run_ticks(k0: int, resume: bool, n: int, row0: int, chunk_ticks: int, ref: np.ndarray, K: np.ndarray,
               vmax: np.ndarray, saturated: bool, state: np.ndarray, alive: np.ndarray, k_done: np.ndarray,
               rec: np.ndarray, minv: np.ndarray, cc: float, ke: float, nsub: int, hs: float, h2: float, h6: float,
-              diverged: float, python: bool = False) -> tuple[int, bool]:
+              diverged: float, python: bool) -> tuple[int, bool]:
     """Run ticks from ``k0`` until tick ``n``, until no sample is alive, or until row ``chunk_ticks`` of ``rec``
     (tick ``row0 + chunk_ticks``) is recorded; returns ``(k, done)``, the last tick recorded.
 
@@ -183,15 +186,14 @@ def run_ticks(k0: int, resume: bool, n: int, row0: int, chunk_ticks: int, ref: n
     python : bool
         Run the uncompiled body (for tests).
     """
-    fn = _run_ticks if python else _kernel
-    k, done = fn(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state, alive, k_done, rec, minv, cc, ke,
-                 nsub, hs, h2, h6, diverged)
+    k, done = kernels(python)[0](k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state, alive, k_done,
+                                 rec, minv, cc, ke, nsub, hs, h2, h6, diverged)
     return int(k), bool(done)
 
 
 def chunk_metrics(first: int, row0: int, k_done: np.ndarray, ex: np.ndarray, ey: np.ndarray, head: np.ndarray,
                   tx: np.ndarray, ty: np.ndarray, t: np.ndarray, rec: np.ndarray, nkb: np.ndarray, ra: np.ndarray,
-                  vlim: np.ndarray, acc: np.ndarray, python: bool = False) -> None:
+                  vlim: np.ndarray, acc: np.ndarray, python: bool) -> None:
     """Add one chunk's rows ``first..m-1`` and intervals to each sample's comparison metrics (see
     :mod:`wmr_mj.engines.comparison_metrics`), in tick order, so each sample's sums are the same whatever the
     batch and its chunks.
@@ -217,8 +219,7 @@ def chunk_metrics(first: int, row0: int, k_done: np.ndarray, ex: np.ndarray, ey:
     acc : ndarray, shape (len(ACC_KEYS), S)
         Accumulators (:data:`ACC_KEYS`), updated in place.
     """
-    (_chunk_metrics if python else _metrics_kernel)(first, row0, k_done, ex, ey, head, tx, ty, t, rec, nkb, ra, vlim,
-                                                    acc)
+    kernels(python)[1](first, row0, k_done, ex, ey, head, tx, ty, t, rec, nkb, ra, vlim, acc)
 
 
 def warm() -> bool:
@@ -226,5 +227,5 @@ def warm() -> bool:
     the compiled kernel is in use."""
     run_ticks(0, False, 0, 0, 1, np.zeros((1, 6)), np.zeros((1, 8)), np.full(1, np.inf), False, np.zeros((4, 1)),
               np.ones(1, bool), np.zeros(1, np.int64), np.empty((2, 6, 1)), np.zeros(4), 0.0, 0.0, 1, 1e-3, 5e-4,
-              1e-3 / 6.0, 1e6)
+              1e-3 / 6.0, 1e6, python=False)
     return _kernel is not _run_ticks

@@ -12,6 +12,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -260,6 +262,8 @@ def test_batch_kernels_are_compiled_release_the_gil_and_warm_compiles_what_a_bat
     assert loop is not bl._run_ticks and metrics is not bl._chunk_metrics
     assert bl.kernels(True) == (bl._run_ticks, bl._chunk_metrics)
     assert loop.targetoptions["nogil"] and metrics.targetoptions["nogil"]  # workers' event loops run beside them
+    # cached on disk: a worker loads them instead of compiling (numba's NullCache when cache=False)
+    assert type(loop._cache).__name__ != "NullCache" and type(metrics._cache).__name__ != "NullCache"
     base = apply_overrides(load_scenario("paper_circle"), ["simulation.duration_s=0.1"])
     plan = CampaignPlan(base)
     sc = plan.scenario({})
@@ -280,3 +284,26 @@ def test_batch_analytic_over_many_chunks_is_the_one_run_engine(monkeypatch):
             assert np.array_equal(r.series[f], getattr(ts, f)), f
         _assert_batch_metrics(r.metrics, run_metrics(ts, 0.0))
         assert r.metrics["time_at_supply_limit_s"] > 0.0
+
+
+def test_warm_up_compiles_both_kernels_for_the_types_a_batch_passes():
+    """In a fresh process: after warm() each kernel holds exactly one compiled specialisation, and a batch
+    run afterwards adds none (the warm-up's argument types are the batch's)."""
+    import subprocess
+    import sys
+
+    if not compiled_linear.available():
+        pytest.skip("numba is not installed")
+    code = (
+        "import warnings; warnings.simplefilter('ignore')\n"
+        "from wmr_mj.engines import batch_analytic, batch_analytic_loop as bl\n"
+        "from wmr_mj.campaign.plan import CampaignPlan, sample_setup\n"
+        "from wmr_mj.scenario import apply_overrides, load_scenario\n"
+        "print(bl.warm(), *(len(k.signatures) for k in bl.kernels(False)))\n"
+        "plan = CampaignPlan(apply_overrides(load_scenario('paper_circle'), ['simulation.duration_s=0.1']))\n"
+        "sc = plan.scenario({})\n"
+        "batch_analytic.run_batch([sample_setup(plan.controller(sc), sc)] * 2)\n"
+        "print(*(len(k.signatures) for k in bl.kernels(False)))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=str(Path(__file__).resolve().parents[1])).stdout.split("\n")
+    assert out[0] == "True 1 1" and out[1] == "1 1", out

@@ -236,8 +236,9 @@ class _Post:
         self.tx = np.where(moving, vx / np.where(moving, speed, 1.0), np.cos(ref[:, 2]))
         self.ty = np.where(moving, vy / np.where(moving, speed, 1.0), np.sin(ref[:, 2]))
         plant = s0.plant
-        self.nkb = np.ascontiguousarray(np.broadcast_to(plant.robot.N * np.asarray(plant.K_b_Vs, float), (2,)))
-        self.ra = np.ascontiguousarray(np.broadcast_to(np.asarray(plant.R_a_ohm, float), (2,)))
+        # writable copies: the kernel was compiled (warm) for writable arrays
+        self.nkb = np.array(np.broadcast_to(plant.robot.N * np.asarray(plant.K_b_Vs, float), (2,)))
+        self.ra = np.array(np.broadcast_to(np.asarray(plant.R_a_ohm, float), (2,)))
         self.vlim = np.asarray(vmax, float) * (1.0 - 1e-9)
         self.acc = np.zeros((len(ACC_KEYS), S))
 

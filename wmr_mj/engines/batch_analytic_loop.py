@@ -223,9 +223,13 @@ def chunk_metrics(first: int, row0: int, k_done: np.ndarray, ex: np.ndarray, ey:
 
 
 def warm() -> bool:
-    """Load (or compile, the first time on a machine) the kernel: one tick of one sample. Returns whether
-    the compiled kernel is in use."""
+    """Load (or compile, the first time on a machine) both kernels with the argument types a batch passes: one
+    tick of one sample. Returns whether the compiled kernels are in use."""
+    rec = np.zeros((2, 6, 1))
     run_ticks(0, False, 0, 0, 1, np.zeros((1, 6)), np.zeros((1, 8)), np.full(1, np.inf), False, np.zeros((4, 1)),
-              np.ones(1, bool), np.zeros(1, np.int64), np.empty((2, 6, 1)), np.zeros(4), 0.0, 0.0, 1, 1e-3, 5e-4,
-              1e-3 / 6.0, 1e6, python=False)
+              np.ones(1, bool), np.zeros(1, np.int64), rec, np.zeros(4), 0.0, 0.0, 1, 1e-3, 5e-4, 1e-3 / 6.0, 1e6,
+              python=False)
+    z = np.zeros((1, 1))
+    chunk_metrics(0, 0, np.zeros(1, np.int64), z, z, z, np.zeros(1), np.zeros(1), np.zeros(1), rec, np.ones(2),
+                  np.ones(2), np.full(1, np.inf), np.zeros((len(ACC_KEYS), 1)), python=False)
     return _kernel is not _run_ticks

@@ -307,3 +307,30 @@ def test_warm_up_compiles_both_kernels_for_the_types_a_batch_passes():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=str(Path(__file__).resolve().parents[1])).stdout.split("\n")
     assert out[0] == "True 1 1" and out[1] == "1 1", out
+
+
+@pytest.mark.parametrize("python", [False, True], ids=["compiled", "python"])
+def test_chunk_metrics_by_hand_stop_at_the_samples_last_tick(python):
+    """Four rows of two samples, the second diverged at tick 2: its rows and intervals after it are left out."""
+    from wmr_mj.engines.batch_analytic_loop import ACC_KEYS, chunk_metrics
+
+    ex = np.array([[1.0, 1.0], [2.0, 2.0], [3.0, 3.0], [100.0, 100.0]])
+    ey = np.zeros((4, 2))
+    head = np.array([[0.1, 0.1], [0.2, 0.2], [0.3, 0.3], [9.0, 9.0]])
+    rec = np.zeros((4, 6, 2))
+    rec[:, 4:, :] = 2.0                      # 2 V on both wheels; wheels at rest: i = (2 - 0) / 2 ohm = 1 A
+    rec[3, 4:, :] = 50.0                     # a row the diverged sample never ran
+    acc = np.zeros((len(ACC_KEYS), 2))
+    chunk_metrics(0, 0, np.array([3, 2]), ex, ey, head, np.ones(4), np.zeros(4), np.arange(4.0), rec, np.ones(2),
+                  np.full(2, 2.0), np.full(2, 1.5), acc, python=python)
+    a = {k: acc[i].tolist() for i, k in enumerate(ACC_KEYS)}
+    assert a["max_abs_along_track_m"] == [100.0, 3.0] and a["max_abs_cross_track_m"] == [0.0, 0.0]
+    assert a["sum_along2"] == [1 + 4 + 9 + 10000.0, 14.0]
+    assert a["sum_head2"] == pytest.approx([0.14 + 81.0, 0.14], rel=1e-15)
+    # trapezoids over 1 s intervals: (1+2)/2 + (2+3)/2 (+ (3+100)/2 for the first sample)
+    assert a["iae_along_track_m_s"] == [4.0 + 51.5, 4.0]
+    assert a["iae_heading_error_rad_s"] == pytest.approx([0.4 + 4.65, 0.4], rel=1e-15)
+    # energy: 1 s x 2 V x 1 A per wheel and interval; the sample that ran 3 intervals drew 1 A at 2 V in each
+    assert a["electrical_energy_j"] == [12.0, 8.0]
+    assert a["max_abs_current_a"] == [25.0, 1.0]  # its row 3 holds 50 V: (50 - 0) / 2
+    assert a["time_at_supply_limit_s"] == [3.0, 2.0]  # every interval the sample ran is at or above 1.5 V

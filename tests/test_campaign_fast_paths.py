@@ -334,3 +334,9 @@ def test_chunk_metrics_by_hand_stop_at_the_samples_last_tick(python):
     assert a["electrical_energy_j"] == [12.0, 8.0]
     assert a["max_abs_current_a"] == [25.0, 1.0]  # its row 3 holds 50 V: (50 - 0) / 2
     assert a["time_at_supply_limit_s"] == [3.0, 2.0]  # every interval the sample ran is at or above 1.5 V
+    # a 0.5 V supply and 0.2 V on the wheels: never at the limit
+    rec[:, 4:, :] = 0.2
+    acc[:] = 0.0
+    chunk_metrics(0, 0, np.array([3, 2]), ex, ey, head, np.ones(4), np.zeros(4), np.arange(4.0), rec, np.ones(2),
+                  np.full(2, 2.0), np.full(2, 0.5), acc, python=python)
+    assert acc[ACC_KEYS.index("time_at_supply_limit_s")].tolist() == [0.0, 0.0]

@@ -316,27 +316,32 @@ def test_chunk_metrics_by_hand_stop_at_the_samples_last_tick(python):
 
     ex = np.array([[1.0, 1.0], [2.0, 2.0], [3.0, 3.0], [100.0, 100.0]])
     ey = np.zeros((4, 2))
-    head = np.array([[0.1, 0.1], [0.2, 0.2], [0.3, 0.3], [9.0, 9.0]])
+    head = np.array([[0.1, 0.1], [0.2, 0.2], [0.3, 0.3], [9.0, 9.0]])  # headings [rad]; the reference's is 0
     rec = np.zeros((4, 6, 2))
     rec[:, 4:, :] = 2.0                      # 2 V on both wheels; wheels at rest: i = (2 - 0) / 2 ohm = 1 A
     rec[3, 4:, :] = 50.0                     # a row the diverged sample never ran
     acc = np.zeros((len(ACC_KEYS), 2))
-    chunk_metrics(0, 0, np.array([3, 2]), ex, ey, head, np.ones(4), np.zeros(4), np.arange(4.0), rec, np.ones(2),
-                  np.full(2, 2.0), np.full(2, 1.5), acc, python=python)
+    chunk_metrics(0, 0, np.array([3, 2]), ex, ey, head, np.zeros(4), np.ones(4), np.zeros(4), np.arange(4.0), rec,
+                  np.ones(2), np.full(2, 2.0), np.full(2, 1.5), acc, np.empty((4, 2)), python=python)
     a = {k: acc[i].tolist() for i, k in enumerate(ACC_KEYS)}
     assert a["max_abs_along_track_m"] == [100.0, 3.0] and a["max_abs_cross_track_m"] == [0.0, 0.0]
     assert a["sum_along2"] == [1 + 4 + 9 + 10000.0, 14.0]
-    assert a["sum_head2"] == pytest.approx([0.14 + 81.0, 0.14], rel=1e-15)
+    h3 = 9.0 - 2 * np.pi  # the heading error 9 rad, wrapped
+    assert a["sum_head2"] == pytest.approx([0.14 + h3**2, 0.14], rel=1e-15)
     # trapezoids over 1 s intervals: (1+2)/2 + (2+3)/2 (+ (3+100)/2 for the first sample)
     assert a["iae_along_track_m_s"] == [4.0 + 51.5, 4.0]
-    assert a["iae_heading_error_rad_s"] == pytest.approx([0.4 + 4.65, 0.4], rel=1e-15)
+    assert a["iae_heading_error_rad_s"] == pytest.approx([0.4 + (0.3 + h3) / 2, 0.4], rel=1e-15)
     # energy: 1 s x 2 V x 1 A per wheel and interval; the sample that ran 3 intervals drew 1 A at 2 V in each
     assert a["electrical_energy_j"] == [12.0, 8.0]
     assert a["max_abs_current_a"] == [25.0, 1.0]  # its row 3 holds 50 V: (50 - 0) / 2
     assert a["time_at_supply_limit_s"] == [3.0, 2.0]  # every interval the sample ran is at or above 1.5 V
+    # the maxima of the rows each ran; the heading error wrapped (9 rad is 9 - 2 pi = 2.717 rad)
+    assert a["max_abs_ex_m"] == [100.0, 3.0] and a["max_abs_ey_m"] == [0.0, 0.0]
+    assert a["max_abs_voltage_v"] == [50.0, 2.0] and a["max_abs_wheel_rate_rad_s"] == [0.0, 0.0]
+    assert a["max_abs_heading_error_rad"] == pytest.approx([h3, 0.3], rel=1e-15)
     # a 0.5 V supply and 0.2 V on the wheels: never at the limit
     rec[:, 4:, :] = 0.2
     acc[:] = 0.0
-    chunk_metrics(0, 0, np.array([3, 2]), ex, ey, head, np.ones(4), np.zeros(4), np.arange(4.0), rec, np.ones(2),
-                  np.full(2, 2.0), np.full(2, 0.5), acc, python=python)
+    chunk_metrics(0, 0, np.array([3, 2]), ex, ey, head, np.zeros(4), np.ones(4), np.zeros(4), np.arange(4.0), rec,
+                  np.ones(2), np.full(2, 2.0), np.full(2, 0.5), acc, np.empty((4, 2)), python=python)
     assert acc[ACC_KEYS.index("time_at_supply_limit_s")].tolist() == [0.0, 0.0]

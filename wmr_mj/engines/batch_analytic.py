@@ -30,8 +30,10 @@ import numpy as np
 
 from wmr_mj.engines.base import DIVERGED_RATE_RAD_S
 from wmr_mj.engines.batch_analytic_loop import ACC_KEYS, chunk_metrics, run_ticks
+
+_I = {k: i for i, k in enumerate(ACC_KEYS)}
 from wmr_mj.engines.setup import ClosedLoopSetup
-from wmr_mj.model.kinematics import axle_from_com, twist_from_wheel_rates, wrap_angle
+from wmr_mj.model.kinematics import axle_from_com, twist_from_wheel_rates
 
 __all__ = ["BatchRun", "run_batch", "supports", "group_key", "bytes_per_sample", "KNOWN_KEYS", "unknown_keys",
            "tracking_law", "SUMMED_KEYS"]
@@ -223,7 +225,6 @@ class _Post:
         self.phi0 = np.array([s.initial_pose[2] for s in setups])
         self.dist = np.empty((n + 1, S))  # tick-major: each chunk's rows are one contiguous block
         self.sum_ix, self.sum_iy = np.zeros(S), np.zeros(S)
-        self.mx = {k: np.zeros(S) for k in ("ex", "ey", "volt", "rate", "head")}
         self.pick = np.unique(np.linspace(0, n, min(path_points, n + 1)).round().astype(int))
         self.path_rows: list = []
         self.series = [{"q2": [], "q2dot": [], "voltage": [], "pose": []} for _ in setups] if full else None
@@ -241,6 +242,7 @@ class _Post:
         self.ra = np.array(np.broadcast_to(np.asarray(plant.R_a_ohm, float), (2,)))
         self.vlim = np.asarray(vmax, float) * (1.0 - 1e-9)
         self.acc = np.zeros((len(ACC_KEYS), S))
+        self.head = np.empty((max(16, CHUNK_ELEMENTS // S) + 1, S))  # the kernel's work space, a chunk of rows
 
     def chunk(self, rec: np.ndarray, row0: int, k_done: np.ndarray) -> None:
         """Ticks ``row0 .. row0 + len(rec) - 1`` of every sample (the first one already done unless row0 = 0),
@@ -248,8 +250,6 @@ class _Post:
         p, d, tk, S = self.p, self.p.d_m, self.tk, len(self.setups)
         m = len(rec)
         first = 0 if row0 == 0 else 1
-        ticks = np.arange(row0, row0 + m)
-        valid = ticks[:, None] <= k_done[None, :]                     # (m, S): rows the sample ran
         t = tk.t[row0: row0 + m]
         q2dot = np.stack([rec[:, 2], rec[:, 3]], axis=-1)              # (m, S, 2)
         volt = np.stack([rec[:, 4], rec[:, 5]], axis=-1)
@@ -283,22 +283,13 @@ class _Post:
         sl = slice(first, m)
         ref_all = tk.pose[row0: row0 + m]
         ex_all, ey_all = pose_x - ref_all[:, 0:1], pose_y - ref_all[:, 1:2]
-        head_all = wrap_angle(phi - ref_all[:, 2:3])
-        chunk_metrics(first, row0, k_done, ex_all, ey_all, head_all, self.tx[row0: row0 + m], self.ty[row0: row0 + m],
-                      t, rec, self.nkb, self.ra, self.vlim, self.acc, python=self.python)
+        # every maximum and comparison metric, in tick order per sample (maxima are exact whatever the order)
+        chunk_metrics(first, row0, k_done, ex_all, ey_all, phi, np.ascontiguousarray(ref_all[:, 2]),
+                      self.tx[row0: row0 + m], self.ty[row0: row0 + m], t, rec, self.nkb, self.ra, self.vlim, self.acc,
+                      self.head, python=self.python)
         ex, ey = ex_all[sl], ey_all[sl]
         dist = np.hypot(ex, ey)
-        ok = None if int(k_done.min()) >= row0 + m - 1 else valid[sl]  # None: every sample ran every row
         self.dist[row0 + first: row0 + m] = dist
-        mx = self.mx
-        # maxima are exact whatever the order: |V| and |q2'| as the larger of the two wheels' (no reduction
-        # over a length-2 axis), the rows after a sample's last tick masked only when there are any
-        for key, arr in (("ex", np.abs(ex)), ("ey", np.abs(ey)),
-                         ("volt", np.maximum(np.abs(rec[sl, 4]), np.abs(rec[sl, 5]))),
-                         ("rate", np.maximum(np.abs(rec[sl, 2]), np.abs(rec[sl, 3]))),
-                         ("head", np.abs(head_all[sl]))):
-            if arr.size:
-                mx[key] = np.maximum(mx[key], (arr if ok is None else np.where(ok, arr, 0.0)).max(axis=0))
         pk = self.pick[(self.pick >= row0 + first) & (self.pick < row0 + m)] - row0
         if pk.size:
             self.path_rows.append((pk + row0, t[pk], pose_x[pk], pose_y[pk], self.dist[pk + row0]))
@@ -337,12 +328,13 @@ class _Post:
         for j in range(len(self.setups)):
             kd = int(k_done[j])
             dist = np.ascontiguousarray(self.dist[: kd + 1, j])  # contiguous: np.mean sums as the one-run engine
-            mx = self.mx
-            metrics = {"max_abs_ex_m": mx["ex"][j].item(), "max_abs_ey_m": mx["ey"][j].item(),
+            a = self.acc[:, j]
+            metrics = {"max_abs_ex_m": float(a[_I["max_abs_ex_m"]]), "max_abs_ey_m": float(a[_I["max_abs_ey_m"]]),
                        "max_dist_m": float(np.max(dist)), "rms_dist_m": float(np.sqrt(np.mean(dist**2))),
-                       "final_dist_m": float(dist[-1]), "max_abs_voltage_v": mx["volt"][j].item(),
-                       "sim_time_s": float(self.tk.t[kd]), "max_abs_wheel_rate_rad_s": mx["rate"][j].item(),
-                       "max_abs_heading_error_rad": mx["head"][j].item(), "completed": kd == n,
+                       "final_dist_m": float(dist[-1]), "max_abs_voltage_v": float(a[_I["max_abs_voltage_v"]]),
+                       "sim_time_s": float(self.tk.t[kd]),
+                       "max_abs_wheel_rate_rad_s": float(a[_I["max_abs_wheel_rate_rad_s"]]),
+                       "max_abs_heading_error_rad": float(a[_I["max_abs_heading_error_rad"]]), "completed": kd == n,
                        **self._comparison(j, kd)}
             keep = ticks <= kd
             path = {"t_s": t[keep].tolist(), "x_m": x[keep, j].tolist(), "y_m": y[keep, j].tolist(),

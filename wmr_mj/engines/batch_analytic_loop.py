@@ -96,16 +96,21 @@ def _run_ticks(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state,
 #: Rows of the accumulator of :func:`chunk_metrics`, per sample.
 ACC_KEYS = ("max_abs_along_track_m", "max_abs_cross_track_m", "sum_along2", "sum_cross2", "sum_head2",
             "iae_along_track_m_s", "iae_cross_track_m_s", "iae_heading_error_rad_s", "electrical_energy_j",
-            "max_abs_current_a", "time_at_supply_limit_s")
+            "max_abs_current_a", "time_at_supply_limit_s", "max_abs_ex_m", "max_abs_ey_m", "max_abs_voltage_v",
+            "max_abs_wheel_rate_rad_s", "max_abs_heading_error_rad")
+_TWO_PI = 2 * np.pi
 
 
-def _chunk_metrics(first, row0, k_done, ex, ey, head, tx, ty, t, rec, nkb, ra, vlim, acc):  # pragma: no cover
+def _chunk_metrics(first, row0, k_done, ex, ey, phi, phi_ref, tx, ty, t, rec, nkb, ra, vlim, acc, head):  # pragma: no cover
     m, S = ex.shape
-    for j in range(S):
-        kd = k_done[j]
-        for i in range(first, m):  # the rows of the chunk not seen before, up to the sample's last tick
-            if row0 + i > kd:
-                break
+    for i in range(m):  # the heading error: wrap_angle(phi - phi_ref), its operations in their order
+        for j in range(S):
+            head[i, j] = ((phi[i, j] - phi_ref[i]) + np.pi) % _TWO_PI - np.pi
+    for i in range(first, m):  # the rows of the chunk not seen before, up to each sample's last tick
+        tick = row0 + i
+        for j in range(S):  # samples innermost: the arrays are (row, sample), read contiguously
+            if tick > k_done[j]:
+                continue
             along = ex[i, j] * tx[i] + ey[i, j] * ty[i]
             cross = -ex[i, j] * ty[i] + ey[i, j] * tx[i]
             acc[0, j] = max(acc[0, j], abs(along))
@@ -113,12 +118,19 @@ def _chunk_metrics(first, row0, k_done, ex, ey, head, tx, ty, t, rec, nkb, ra, v
             acc[2, j] += along * along
             acc[3, j] += cross * cross
             acc[4, j] += head[i, j] * head[i, j]
+            acc[11, j] = max(acc[11, j], abs(ex[i, j]))
+            acc[12, j] = max(acc[12, j], abs(ey[i, j]))
+            acc[15, j] = max(acc[15, j], abs(head[i, j]))
             for w in range(2):
                 acc[9, j] = max(acc[9, j], abs((rec[i, 4 + w, j] - nkb[w] * rec[i, 2 + w, j]) / ra[w]))
-        for i in range(0, m - 1):  # the intervals (row i, row i + 1) of the chunk that the sample ran
-            if row0 + i + 1 > kd:
-                break
-            d = t[i + 1] - t[i]
+                acc[13, j] = max(acc[13, j], abs(rec[i, 4 + w, j]))
+                acc[14, j] = max(acc[14, j], abs(rec[i, 2 + w, j]))
+    for i in range(0, m - 1):  # the intervals (row i, row i + 1) of the chunk that each sample ran
+        tick = row0 + i + 1
+        d = t[i + 1] - t[i]
+        for j in range(S):
+            if tick > k_done[j]:
+                continue
             a0 = abs(ex[i, j] * tx[i] + ey[i, j] * ty[i])
             a1 = abs(ex[i + 1, j] * tx[i + 1] + ey[i + 1, j] * ty[i + 1])
             c0 = abs(-ex[i, j] * ty[i] + ey[i, j] * tx[i])
@@ -191,10 +203,10 @@ def run_ticks(k0: int, resume: bool, n: int, row0: int, chunk_ticks: int, ref: n
     return int(k), bool(done)
 
 
-def chunk_metrics(first: int, row0: int, k_done: np.ndarray, ex: np.ndarray, ey: np.ndarray, head: np.ndarray,
-                  tx: np.ndarray, ty: np.ndarray, t: np.ndarray, rec: np.ndarray, nkb: np.ndarray, ra: np.ndarray,
-                  vlim: np.ndarray, acc: np.ndarray, python: bool) -> None:
-    """Add one chunk's rows ``first..m-1`` and intervals to each sample's comparison metrics (see
+def chunk_metrics(first: int, row0: int, k_done: np.ndarray, ex: np.ndarray, ey: np.ndarray, phi: np.ndarray,
+                  phi_ref: np.ndarray, tx: np.ndarray, ty: np.ndarray, t: np.ndarray, rec: np.ndarray, nkb: np.ndarray,
+                  ra: np.ndarray, vlim: np.ndarray, acc: np.ndarray, head: np.ndarray, python: bool) -> None:
+    """Add one chunk's rows ``first..m-1`` and intervals to each sample's maxima and comparison metrics (see
     :mod:`wmr_mj.engines.comparison_metrics`), in tick order, so each sample's sums are the same whatever the
     batch and its chunks.
 
@@ -204,8 +216,10 @@ def chunk_metrics(first: int, row0: int, k_done: np.ndarray, ex: np.ndarray, ey:
         First new row of the chunk (0 or 1) and the tick of its row 0.
     k_done : ndarray, shape (S,)
         Each sample's last tick (rows and intervals after it are left out).
-    ex, ey, head : ndarray, shape (m, S)
-        Position error of S [m] and heading error [rad] at the chunk's rows.
+    ex, ey : ndarray, shape (m, S)
+        Position error of S [m] at the chunk's rows.
+    phi : ndarray, shape (m, S)
+        Heading [rad]; ``phi_ref`` (m,) the reference's. Their difference is wrapped as ``wrap_angle`` does.
     tx, ty : ndarray, shape (m,)
         Unit tangent of the reference path at those ticks (``track_errors``).
     t : ndarray, shape (m,)
@@ -218,8 +232,10 @@ def chunk_metrics(first: int, row0: int, k_done: np.ndarray, ex: np.ndarray, ey:
         The voltage at which a motor counts as at the supply limit [V] (``inf`` without a supply limit).
     acc : ndarray, shape (len(ACC_KEYS), S)
         Accumulators (:data:`ACC_KEYS`), updated in place.
+    head : ndarray, shape (>= m, S)
+        Work space: the heading errors of the chunk [rad].
     """
-    kernels(python)[1](first, row0, k_done, ex, ey, head, tx, ty, t, rec, nkb, ra, vlim, acc)
+    kernels(python)[1](first, row0, k_done, ex, ey, phi, phi_ref, tx, ty, t, rec, nkb, ra, vlim, acc, head)
 
 
 def warm() -> bool:
@@ -230,6 +246,7 @@ def warm() -> bool:
               np.ones(1, bool), np.zeros(1, np.int64), rec, np.zeros(4), 0.0, 0.0, 1, 1e-3, 5e-4, 1e-3 / 6.0, 1e6,
               python=False)
     z = np.zeros((1, 1))
-    chunk_metrics(0, 0, np.zeros(1, np.int64), z, z, z, np.zeros(1), np.zeros(1), np.zeros(1), rec, np.ones(2),
-                  np.ones(2), np.full(1, np.inf), np.zeros((len(ACC_KEYS), 1)), python=False)
+    chunk_metrics(0, 0, np.zeros(1, np.int64), z, z, z, np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), rec,
+                  np.ones(2), np.ones(2), np.full(1, np.inf), np.zeros((len(ACC_KEYS), 1)), np.zeros((1, 1)),
+                  python=False)
     return _kernel is not _run_ticks

@@ -322,7 +322,7 @@ def test_chunk_metrics_by_hand_stop_at_the_samples_last_tick(python):
     rec[3, 4:, :] = 50.0                     # a row the diverged sample never ran
     acc = np.zeros((len(ACC_KEYS), 2))
     chunk_metrics(0, 0, np.array([3, 2]), ex, ey, head, np.zeros(4), np.ones(4), np.zeros(4), np.arange(4.0), rec,
-                  np.ones(2), np.full(2, 2.0), np.full(2, 1.5), acc, np.empty((4, 2)), python=python)
+                  np.ones(2), np.full(2, 2.0), np.full(2, 1.5), acc, np.empty((3, 4, 2)), python=python)
     a = {k: acc[i].tolist() for i, k in enumerate(ACC_KEYS)}
     assert a["max_abs_along_track_m"] == [100.0, 3.0] and a["max_abs_cross_track_m"] == [0.0, 0.0]
     assert a["sum_along2"] == [1 + 4 + 9 + 10000.0, 14.0]
@@ -343,5 +343,5 @@ def test_chunk_metrics_by_hand_stop_at_the_samples_last_tick(python):
     rec[:, 4:, :] = 0.2
     acc[:] = 0.0
     chunk_metrics(0, 0, np.array([3, 2]), ex, ey, head, np.zeros(4), np.ones(4), np.zeros(4), np.arange(4.0), rec,
-                  np.ones(2), np.full(2, 2.0), np.full(2, 0.5), acc, np.empty((4, 2)), python=python)
+                  np.ones(2), np.full(2, 2.0), np.full(2, 0.5), acc, np.empty((3, 4, 2)), python=python)
     assert acc[ACC_KEYS.index("time_at_supply_limit_s")].tolist() == [0.0, 0.0]

@@ -242,7 +242,7 @@ class _Post:
         self.ra = np.array(np.broadcast_to(np.asarray(plant.R_a_ohm, float), (2,)))
         self.vlim = np.asarray(vmax, float) * (1.0 - 1e-9)
         self.acc = np.zeros((len(ACC_KEYS), S))
-        self.head = np.empty((max(16, CHUNK_ELEMENTS // S) + 1, S))  # the kernel's work space, a chunk of rows
+        self.work = np.empty((3, max(16, CHUNK_ELEMENTS // S) + 1, S))  # the kernel's work space, a chunk of rows
 
     def chunk(self, rec: np.ndarray, row0: int, k_done: np.ndarray) -> None:
         """Ticks ``row0 .. row0 + len(rec) - 1`` of every sample (the first one already done unless row0 = 0),
@@ -286,7 +286,7 @@ class _Post:
         # every maximum and comparison metric, in tick order per sample (maxima are exact whatever the order)
         chunk_metrics(first, row0, k_done, ex_all, ey_all, phi, np.ascontiguousarray(ref_all[:, 2]),
                       self.tx[row0: row0 + m], self.ty[row0: row0 + m], t, rec, self.nkb, self.ra, self.vlim, self.acc,
-                      self.head, python=self.python)
+                      self.work, python=self.python)
         ex, ey = ex_all[sl], ey_all[sl]
         dist = np.hypot(ex, ey)
         self.dist[row0 + first: row0 + m] = dist

@@ -22,6 +22,14 @@ from wmr_mj.engines import compiled_linear
 __all__ = ["run_ticks", "chunk_metrics", "kernels", "warm", "ACC_KEYS"]
 
 
+def _accel(wr, wl, vr, vl, cc, ke, m00, m01, m10, m11):  # pragma: no cover - compiled (and inlined) below
+    """Wheel accelerations of eq. 19 at rates ``(wr, wl)`` under voltages ``(vr, vl)``, the scalar loop's
+    expressions in their order (``(vr - cr)`` is the same number in both rows)."""
+    dw = wr - wl
+    xr, xl = vr - (cc * wl * dw + ke * wr), vl - (-cc * wr * dw + ke * wl)
+    return m00 * xr + m01 * xl, m10 * xr + m11 * xl
+
+
 def _run_ticks(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state, alive, k_done, rec,
                minv, cc, ke, nsub, hs, h2, h6, diverged):  # pragma: no cover - compiled (the Python body is tested too)
     m00, m01, m10, m11 = minv[0], minv[1], minv[2], minv[3]
@@ -62,26 +70,14 @@ def _run_ticks(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state,
                 continue
             qr, ql, wr, wl = state[0, j], state[1, j], state[2, j], state[3, j]
             vr, vl = rec[r, 4, j], rec[r, 5, j]
-            for _ in range(nsub):
-                dw = wr - wl
-                xr, xl = vr - (cc * wl * dw + ke * wr), vl - (-cc * wr * dw + ke * wl)
-                a1r = m00 * xr + m01 * xl
-                a1l = m10 * xr + m11 * xl
+            for _ in range(nsub):  # the four stages of the scalar loop, each q2'' = M_R^-1 (V - C_R(q2'))
+                a1r, a1l = _accel(wr, wl, vr, vl, cc, ke, m00, m01, m10, m11)
                 br, bl = wr + h2 * a1r, wl + h2 * a1l
-                dw = br - bl
-                xr, xl = vr - (cc * bl * dw + ke * br), vl - (-cc * br * dw + ke * bl)
-                a2r = m00 * xr + m01 * xl
-                a2l = m10 * xr + m11 * xl
+                a2r, a2l = _accel(br, bl, vr, vl, cc, ke, m00, m01, m10, m11)
                 cr_, cl_ = wr + h2 * a2r, wl + h2 * a2l
-                dw = cr_ - cl_
-                xr, xl = vr - (cc * cl_ * dw + ke * cr_), vl - (-cc * cr_ * dw + ke * cl_)
-                a3r = m00 * xr + m01 * xl
-                a3l = m10 * xr + m11 * xl
+                a3r, a3l = _accel(cr_, cl_, vr, vl, cc, ke, m00, m01, m10, m11)
                 dr, dl = wr + hs * a3r, wl + hs * a3l
-                dw = dr - dl
-                xr, xl = vr - (cc * dl * dw + ke * dr), vl - (-cc * dr * dw + ke * dl)
-                a4r = m00 * xr + m01 * xl
-                a4l = m10 * xr + m11 * xl
+                a4r, a4l = _accel(dr, dl, vr, vl, cc, ke, m00, m01, m10, m11)
                 qr = qr + h6 * (wr + 2.0 * br + 2.0 * cr_ + dr)
                 ql = ql + h6 * (wl + 2.0 * bl + 2.0 * cl_ + dl)
                 wr = wr + h6 * (a1r + 2.0 * a2r + 2.0 * a3r + a4r)
@@ -101,22 +97,23 @@ ACC_KEYS = ("max_abs_along_track_m", "max_abs_cross_track_m", "sum_along2", "sum
 _TWO_PI = 2 * np.pi
 
 
-def _chunk_metrics(first, row0, k_done, ex, ey, phi, phi_ref, tx, ty, t, rec, nkb, ra, vlim, acc, head):  # pragma: no cover
+def _chunk_metrics(first, row0, k_done, ex, ey, phi, phi_ref, tx, ty, t, rec, nkb, ra, vlim, acc, work):  # pragma: no cover
     m, S = ex.shape
-    for i in range(m):  # the heading error: wrap_angle(phi - phi_ref), its operations in their order
-        for j in range(S):
+    head, along, cross = work[0], work[1], work[2]
+    for i in range(m):  # per row: the heading error (wrap_angle(phi - phi_ref), its operations in their order)
+        for j in range(S):  # and |along-track|, |cross-track| (track_errors); samples innermost, read contiguously
             head[i, j] = ((phi[i, j] - phi_ref[i]) + np.pi) % _TWO_PI - np.pi
+            along[i, j] = abs(ex[i, j] * tx[i] + ey[i, j] * ty[i])
+            cross[i, j] = abs(-ex[i, j] * ty[i] + ey[i, j] * tx[i])
     for i in range(first, m):  # the rows of the chunk not seen before, up to each sample's last tick
         tick = row0 + i
-        for j in range(S):  # samples innermost: the arrays are (row, sample), read contiguously
+        for j in range(S):
             if tick > k_done[j]:
                 continue
-            along = ex[i, j] * tx[i] + ey[i, j] * ty[i]
-            cross = -ex[i, j] * ty[i] + ey[i, j] * tx[i]
-            acc[0, j] = max(acc[0, j], abs(along))
-            acc[1, j] = max(acc[1, j], abs(cross))
-            acc[2, j] += along * along
-            acc[3, j] += cross * cross
+            acc[0, j] = max(acc[0, j], along[i, j])
+            acc[1, j] = max(acc[1, j], cross[i, j])
+            acc[2, j] += along[i, j] * along[i, j]  # |x| |x| is x x exactly
+            acc[3, j] += cross[i, j] * cross[i, j]
             acc[4, j] += head[i, j] * head[i, j]
             acc[11, j] = max(acc[11, j], abs(ex[i, j]))
             acc[12, j] = max(acc[12, j], abs(ey[i, j]))
@@ -131,12 +128,8 @@ def _chunk_metrics(first, row0, k_done, ex, ey, phi, phi_ref, tx, ty, t, rec, nk
         for j in range(S):
             if tick > k_done[j]:
                 continue
-            a0 = abs(ex[i, j] * tx[i] + ey[i, j] * ty[i])
-            a1 = abs(ex[i + 1, j] * tx[i + 1] + ey[i + 1, j] * ty[i + 1])
-            c0 = abs(-ex[i, j] * ty[i] + ey[i, j] * tx[i])
-            c1 = abs(-ex[i + 1, j] * ty[i + 1] + ey[i + 1, j] * tx[i + 1])
-            acc[5, j] += d * (a1 + a0) / 2.0
-            acc[6, j] += d * (c1 + c0) / 2.0
+            acc[5, j] += d * (along[i + 1, j] + along[i, j]) / 2.0
+            acc[6, j] += d * (cross[i + 1, j] + cross[i, j]) / 2.0
             acc[7, j] += d * (abs(head[i + 1, j]) + abs(head[i, j])) / 2.0
             vmax_abs = 0.0
             for w in range(2):
@@ -153,6 +146,7 @@ def _chunk_metrics(first, row0, k_done, ex, ey, phi, phi_ref, tx, ty, t, rec, nk
 if compiled_linear.available():
     import numba
 
+    _accel = numba.njit(cache=True, nogil=True, inline="always")(_accel)
     _kernel = numba.njit(cache=True, nogil=True)(_run_ticks)
     _metrics_kernel = numba.njit(cache=True, nogil=True)(_chunk_metrics)
 else:  # pragma: no cover - numba is a dependency; WMR_MJ_NO_COMPILED=1 runs the same body in Python (slow)
@@ -205,7 +199,7 @@ def run_ticks(k0: int, resume: bool, n: int, row0: int, chunk_ticks: int, ref: n
 
 def chunk_metrics(first: int, row0: int, k_done: np.ndarray, ex: np.ndarray, ey: np.ndarray, phi: np.ndarray,
                   phi_ref: np.ndarray, tx: np.ndarray, ty: np.ndarray, t: np.ndarray, rec: np.ndarray, nkb: np.ndarray,
-                  ra: np.ndarray, vlim: np.ndarray, acc: np.ndarray, head: np.ndarray, python: bool) -> None:
+                  ra: np.ndarray, vlim: np.ndarray, acc: np.ndarray, work: np.ndarray, python: bool) -> None:
     """Add one chunk's rows ``first..m-1`` and intervals to each sample's maxima and comparison metrics (see
     :mod:`wmr_mj.engines.comparison_metrics`), in tick order, so each sample's sums are the same whatever the
     batch and its chunks.
@@ -232,10 +226,10 @@ def chunk_metrics(first: int, row0: int, k_done: np.ndarray, ex: np.ndarray, ey:
         The voltage at which a motor counts as at the supply limit [V] (``inf`` without a supply limit).
     acc : ndarray, shape (len(ACC_KEYS), S)
         Accumulators (:data:`ACC_KEYS`), updated in place.
-    head : ndarray, shape (>= m, S)
-        Work space: the heading errors of the chunk [rad].
+    work : ndarray, shape (3, >= m, S)
+        Work space: the chunk's heading errors [rad] and absolute along- and cross-track errors [m].
     """
-    kernels(python)[1](first, row0, k_done, ex, ey, phi, phi_ref, tx, ty, t, rec, nkb, ra, vlim, acc, head)
+    kernels(python)[1](first, row0, k_done, ex, ey, phi, phi_ref, tx, ty, t, rec, nkb, ra, vlim, acc, work)
 
 
 def warm() -> bool:
@@ -247,6 +241,6 @@ def warm() -> bool:
               python=False)
     z = np.zeros((1, 1))
     chunk_metrics(0, 0, np.zeros(1, np.int64), z, z, z, np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), rec,
-                  np.ones(2), np.ones(2), np.full(1, np.inf), np.zeros((len(ACC_KEYS), 1)), np.zeros((1, 1)),
+                  np.ones(2), np.ones(2), np.full(1, np.inf), np.zeros((len(ACC_KEYS), 1)), np.zeros((3, 1, 1)),
                   python=False)
     return _kernel is not _run_ticks

@@ -210,9 +210,10 @@ def _doc(r: dict, cmd: str) -> str:
          f"{r['plants']['plants_built']} | 1 per worker and robot variant | "
          f"{'yes' if r['plants']['plants_built'] == 1 else 'no'} |", "",
          f"Notes: {b['note']}; the Dask rows are identical to the loop's: {ov['rows_identical']}; the campaign's "
-         f"time starts once the cluster is up, its workers have loaded the compiled loops and hold the plan "
-         f"(sent in {mc['plan_shipped_s']:.2f} s); the analytic samples are timed in this process after the same "
-         f"warm-up, their set-up and rows included.", "",
+         f"time starts once the cluster is up, its workers have loaded the analytic kernels and hold the plan "
+         f"(sent in {mc['plan_shipped_s']:.2f} s; each worker loads the MuJoCo loop from numba's cache with its first "
+         f"sample, inside the time); the analytic samples are timed in this process after the same warm-up, their "
+         f"set-up and rows included.", "",
          "How far it scales: one task per batch of at least `batch_s` seconds of work (default 2 s) keeps the "
          "scheduler (about 1 ms per task) below 0.1 % of the work from ten samples to a million; one scheduler "
          "handles thousands of workers. The results are one Parquet file per batch in `DIR/results.parquet/`, "

@@ -110,8 +110,9 @@ def _versions() -> dict:
 
 
 def _warm() -> bool:
-    """Load the numba loops (MuJoCo's and the vectorised analytic one) in a worker and import what a task runs,
-    before any task (once per process; part of bringing the cluster up)."""
+    """Load the vectorised analytic loop's numba kernels in a worker, import what a task runs and set its malloc
+    thresholds, before any task (once per process; part of bringing the cluster up). The MuJoCo loop is loaded
+    from numba's disk cache by the worker's first MuJoCo sample."""
     import wmr_mj.engines.metrics  # noqa: F401
     import wmr_mj.engines.mujoco_engine  # noqa: F401
     import wmr_mj.plant  # noqa: F401

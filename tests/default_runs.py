@@ -1,10 +1,10 @@
 """Fingerprints of the default runs: SHA-256 of every array of their time series, bit for bit.
 
-Used by ``tests/test_default_runs_unchanged.py`` to show that the plant stressors of issue 9 (all off
-by default) leave every existing result exactly as it was. The reference fingerprints in
-``tests/data/default_runs_sha256.json`` were written on the commit before the stressors
-(``python tests/default_runs.py --write``); they hold for the machine, numpy and MuJoCo build that
-wrote them (``environment``), and the test compares only where the environment is the same.
+Used by ``tests/test_default_runs_unchanged.py`` to show that options which are off by default (the plant
+stressors, the fast paths) leave every default result exactly as it was. The reference fingerprints in
+``tests/data/default_runs_sha256.json`` are written by ``python tests/default_runs.py --write`` in the locked
+environment (``.ci/lock.txt``); they hold for the machine, numpy and MuJoCo build that wrote them
+(``environment``), and the test fails with a message naming the difference anywhere else.
 """
 
 from __future__ import annotations

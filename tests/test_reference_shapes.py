@@ -94,8 +94,18 @@ def test_reference_samples_carry_every_signal():
     assert s.q2.shape == s.q2dot.shape == s.q2ddot.shape == (4, 2)
     np.testing.assert_allclose(s.pose, np.column_stack([s.x, s.y, s.phi]))
     # on the circle the axle speed is |phi'| sqrt(R^2 - d^2) (by hand) and S's heading rate is -2 pi / 50
-    np.testing.assert_allclose(s.v, 2 * math.pi / 50 * math.sqrt(25 - 0.116**2), rtol=1e-9)
-    np.testing.assert_allclose(s.phidot, -2 * math.pi / 50, rtol=1e-9)
+    w, speed_s, d = -2 * math.pi / 50, 2 * math.pi / 50 * 5.0, PAPER_PARAMS.d_m
+    np.testing.assert_allclose(s.v, abs(w) * math.sqrt(25 - 0.116**2), rtol=1e-9)
+    # The heading is integrated (DOP853, rtol = atol = 1e-12): over these 11 s it stays within 1e-9 rad of the
+    # exact phi(0) + w t. The heading rate is computed from it through the constraint, phi' = (-x' sin phi +
+    # y' cos phi) / d, which turns a heading error dphi into a rate error of up to |S's speed| / d * dphi, i.e.
+    # 43 |w| dphi here: the rate is guaranteed to 43e-9 relative, not to the integrator's tolerance.
+    dense = ref.sample(np.linspace(0.0, 11.0, 1101))
+    assert np.max(np.abs(np.unwrap(dense.phi) - dense.phi[0] - w * dense.t)) < 1e-9
+    amplification = speed_s / d / abs(w)
+    assert amplification == pytest.approx(43.1, abs=0.05)
+    np.testing.assert_allclose(dense.phidot, w, rtol=amplification * 1e-9)
+    np.testing.assert_allclose(s.phidot, w, rtol=amplification * 1e-9)
     np.testing.assert_allclose(s.q2ddot, 0.0, atol=1e-9)
     assert np.all(np.diff(s.q2[:, 0]) > 0)
     assert ref.t_end_s == 10.0 and ref.shape == Circle() and ref.params is PAPER_PARAMS

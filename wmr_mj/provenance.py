@@ -1,6 +1,7 @@
-"""Provenance of a run: package versions and the git revision of the source tree.
+"""Provenance of a result: package versions and the git revision of the source tree.
 
-Recorded with every recording so a run can be traced back to the code and libraries that made it.
+Recorded in every ``metrics.json``, recording, campaign and generated document, so a result can be traced
+back to the code and libraries that made it (and reproduced with the lock, ``.ci/lock.txt``).
 """
 
 from __future__ import annotations
@@ -11,10 +12,13 @@ import sys
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["package_versions", "git_revision", "PACKAGES"]
+__all__ = ["package_versions", "git_revision", "provenance", "PACKAGES"]
 
-#: Distributions whose versions are recorded (those absent are recorded as ``"not installed"``).
-PACKAGES = ("wmr-mj", "numpy", "scipy", "mujoco", "rerun-sdk", "foxglove-sdk", "mcap")
+#: Distributions whose versions are recorded (those absent are recorded as ``"not installed"``): every one
+#: whose version can change a number (numpy, scipy, mujoco, numba), a recording (rerun-sdk, foxglove-sdk,
+#: mcap, pyarrow) or a campaign (dask, distributed), and the scenario validation (pydantic).
+PACKAGES = ("wmr-mj", "numpy", "scipy", "mujoco", "numba", "pydantic", "rerun-sdk", "foxglove-sdk", "mcap",
+            "pyarrow", "dask", "distributed")
 #: Module of a distribution whose ``__version__`` is read when it is imported already (cheaper than
 #: parsing the distribution's metadata).
 _MODULES = {"rerun-sdk": "rerun", "foxglove-sdk": "foxglove", "wmr-mj": "wmr_mj"}
@@ -39,6 +43,17 @@ def package_versions(packages: tuple[str, ...] = PACKAGES) -> dict[str, str]:
                 version = "not installed"
         out[name] = version
     return out
+
+
+def provenance() -> dict:
+    """What made a result: ``{"versions": package_versions(), "git": git_revision()}``.
+
+    Returns
+    -------
+    dict
+        ``versions``: distribution name -> version (with ``python``); ``git``: ``revision`` and ``dirty``.
+    """
+    return {"versions": package_versions(), "git": git_revision()}
 
 
 def git_revision(path: Path | None = None) -> dict[str, str]:

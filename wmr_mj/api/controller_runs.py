@@ -171,7 +171,10 @@ def run_controllers(scenario: ScenarioLike | None, controllers: Iterable[str] | 
             if r.get("dir"):
                 r["dir"] = str(folder.final_path(r["dir"]))
         rec = {k: v for k, v in res.to_dict().items() if k != "artifacts"}
-        write_json_atomic(root / "metrics.json", {**rec, "paper": paper, "completed": not interrupted})
+        from wmr_mj.provenance import provenance
+
+        write_json_atomic(root / "metrics.json", {**rec, "paper": paper, "completed": not interrupted,
+                                                  "provenance": provenance()})
         arts = {"metrics": root / "metrics.json"}
         if (root / SIDE_BY_SIDE_RRD).is_file():
             arts["rrd"] = root / SIDE_BY_SIDE_RRD

@@ -128,10 +128,13 @@ class Run:
 
     def metrics_record(self) -> dict:
         """The content of ``metrics.json``: ``scenario``, ``engine``, ``metrics``, ``paper``, ``warnings``,
-        ``plant`` (which plant ran: its parameters, ground and timing; see ``ClosedLoopSetup.plant_description``)
-        and ``controller`` (``kind``, ``params``, ``certificate``: which controller ran, with what)."""
+        ``plant`` (which plant ran: its parameters, ground and timing; see ``ClosedLoopSetup.plant_description``),
+        ``controller`` (``kind``, ``params``, ``certificate``: which controller ran, with what) and ``provenance``
+        (package versions and git revision: :func:`wmr_mj.provenance.provenance`)."""
+        from wmr_mj.provenance import provenance
+
         rec = {"scenario": self.scenario.name, "engine": self.engine, "metrics": self._metrics_obj(),
-               "paper": dict(self.paper), "warnings": list(self.warnings)}
+               "paper": dict(self.paper), "warnings": list(self.warnings), "provenance": provenance()}
         if self.setup is not None:
             from wmr_mj.engines.run_extras import controller_record
 

@@ -34,15 +34,13 @@ from wmr_mj.errors import ConfigError
 from wmr_mj.output import write_json_atomic
 from wmr_mj.provenance import git_revision, package_versions
 
-__all__ = ["ResultStore", "PartWriter", "open_store", "read_results", "RESULTS", "RECEIPT_KEYS", "schema_for",
-           "PROVENANCE_PACKAGES"]
+__all__ = ["ResultStore", "PartWriter", "open_store", "read_results", "RESULTS", "RECEIPT_KEYS", "schema_for"]
 
 RESULTS = "results.parquet"
 #: ``part-000012.parquet`` (written by the client) or ``part-000012-w<run>.parquet`` (by a worker, run token).
 _PART = re.compile(r"part-(\d{6,})(?:-w[0-9a-z]+)?\.parquet$")
 #: The fields of a row a worker that wrote its batch itself sends back (the counts of ``summary.json``).
 RECEIPT_KEYS = ("sample_id", "engine", "status", "robot_steps", "wall_time_s", "error")
-PROVENANCE_PACKAGES = ("wmr-mj", "numpy", "scipy", "mujoco", "pyarrow", "dask", "distributed", "numba", "pydantic")
 
 
 def _factor_type(f) -> pa.DataType:
@@ -211,6 +209,6 @@ def open_store(out: Path, campaign: Campaign, resume: bool, mode: dict) -> Resul
     runs.append({"started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "argv": sys.argv, "resume": resume, **mode})
     write_json_atomic(prov_path, {"campaign": campaign.name, "fingerprint": campaign.fingerprint(),
                                   "seed": campaign.seed, "method": campaign.method, "samples": campaign.samples,
-                                  "versions": package_versions(PROVENANCE_PACKAGES), "git": git_revision(),
+                                  "versions": package_versions(), "git": git_revision(),
                                   "runs": runs})
     return ResultStore(out, campaign)

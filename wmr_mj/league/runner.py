@@ -211,11 +211,13 @@ def _write_side_by_side(path: Path, scenario: Scenario, series: list, log_rate_h
 
 
 def _write_entry(d: Path, setup, series: dict, rows: list[dict], formats: tuple, log_rate_hz) -> None:
+    from wmr_mj.provenance import provenance
+
     d.mkdir(parents=True, exist_ok=True)
     write_json_atomic(d / "metrics.json", {
         "scenario": rows[0]["scenario"], "controller": rows[0]["controller"], "sensors": rows[0]["sensors"],
         "metrics": {r["engine"]: r["metrics"] for r in rows}, "certificate": rows[0]["certificate"],
-        "params": rows[0]["params"], "plant": setup.plant_description()})
+        "params": rows[0]["params"], "plant": setup.plant_description(), "provenance": provenance()})
     if formats and series:
         from wmr_mj.recording.writer import write_run_recordings
 

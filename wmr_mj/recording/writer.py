@@ -103,23 +103,28 @@ def write_run_recordings(setup: ClosedLoopSetup, series: dict[str, TimeSeries], 
     # stream, which does much of its work in native code, while this thread formats the MCAP messages (and
     # waits for the shapes only when it writes the robot's scene message)
     pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="wmr-mj-rrd")
+    from wmr_mj.provenance import git_revision, package_versions
+
+    versions, git = package_versions(), git_revision()
     try:
         geometry = pool.submit(robot_geometry, setup.scenario)
         if rrd:
             from wmr_mj.recording.rerun_writer import RRD_NAME, write_rrd
 
             props = {"wmr_mj_run": {"scenario_name": setup.scenario.name, "engines": ",".join(engines),
-                                    "log_rate_hz": float(rate), "plant": json.dumps(setup.plant_description())}}
+                                    "log_rate_hz": float(rate), "plant": json.dumps(setup.plant_description())},
+                     # Rerun's property fields are identifiers: rerun-sdk is written rerun_sdk
+                     "wmr_mj_versions": {k.replace("-", "_"): v for k, v in versions.items()},
+                     "wmr_mj_git": dict(git)}
             rrd_job = pool.submit(lambda: write_rrd(out_dir / RRD_NAME, plans, setup.params, geometry.result(),
                                                     setup.scenario.name, terrain=terrain, properties=props))
         if mcap:
-            from wmr_mj.provenance import git_revision, package_versions
             from wmr_mj.recording.foxglove_layout import LAYOUT_NAME, write_layout
             from wmr_mj.recording.mcap_writer import MCAP_NAME, write_mcap
 
             layout = write_layout(out_dir / LAYOUT_NAME, plans)
             p = write_mcap(out_dir / MCAP_NAME, plans, setup.params, geometry.result,
-                           run_metadata(setup, engines, rate), package_versions(), git_revision(), terrain=terrain)
+                           run_metadata(setup, engines, rate), versions, git, terrain=terrain)
             artifacts["mcap"] = str(p)
             artifacts["foxglove_layout"] = str(layout)
     finally:

@@ -26,6 +26,12 @@ a quadratic stability certificate does not see). What the 4-state model cannot e
 and said so in docs/robustness.md: motor inductance (``[motor] model = "dcmotor"``: the quasi-static
 motor of the plant's constants is checked), delays and voltage quanta (as the hold), slip and
 contact (``[mujoco]``, ``[terrain]`` roughness and patches).
+
+That certificate is the running controller's own ``W`` and ``K`` (:func:`sqs_certificate_pair`): only the
+SQS law with the design's ``W`` has one. The rows of any other controller (``[controller] kind = "lqr"``,
+a user's class, an LMI gain without the design's ``W``) carry no certificate (``certified`` null,
+``cert_max_eig`` NaN), and :meth:`CampaignPlan.certificate_notes` states why, beside the controller's own
+certificate on the design robot (what ``wmr-mj league`` reports), in ``summary.json``.
 """
 
 from __future__ import annotations
@@ -40,7 +46,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from controllers import certify
+from controllers import TrackingController, certify
+from controllers.sqs_controller import SQSController
 
 from wmr_mj.campaign.keys import unflatten
 from wmr_mj.engines.setup import ClosedLoopSetup, build_closed_loop
@@ -54,7 +61,8 @@ from wmr_mj.scenario.loading import deep_merge, validate
 from wmr_mj.scenario.terrain_section import gravity_vector
 
 __all__ = ["CONTROLLER_SECTIONS", "CONTROLLER_SIM_KEYS", "ControllerParts", "CampaignPlan", "controller_key",
-           "is_controller_key", "sample_setup", "plant_model", "initial_pose"]
+           "is_controller_key", "sample_setup", "plant_model", "initial_pose", "sqs_certificate_pair",
+           "certificate_absence"]
 
 CONTROLLER_SECTIONS = ("robot", "model", "reference", "design", "controller", "sensors")
 CONTROLLER_SIM_KEYS = ("duration_s", "control_period_s")
@@ -83,6 +91,32 @@ class ControllerParts:
 
     key: str
     setup: ClosedLoopSetup  # its scenario is the first sample that needed it; only its controller parts are used
+
+
+def sqs_certificate_pair(setup: ClosedLoopSetup) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(W, K)`` of the SQS certificate (eqs. 21-23) of the controller ``setup`` runs, or ``None`` when it has
+    none: the SQS law's own ``W`` and ``K`` (:class:`~controllers.sqs_controller.SQSController` with a ``W``),
+    or the design's ``W`` with the plain scalar law running the design's ``K``."""
+    ctrl = setup.controller
+    if isinstance(ctrl, SQSController) and ctrl.W is not None:
+        return ctrl.W, ctrl.K
+    design = setup.report.design
+    if isinstance(ctrl, TrackingController) and np.array_equal(ctrl.K, design.K):
+        return design.W, ctrl.K
+    return None
+
+
+def certificate_absence(setup: ClosedLoopSetup) -> str:
+    """Why the rows of ``setup``'s controller carry no SQS certificate ('' when they carry one)."""
+    if sqs_certificate_pair(setup) is not None:
+        return ""
+    kind = setup.controller_kind or "sqs"
+    if isinstance(setup.controller, SQSController):
+        return (f"controller kind {kind!r} runs a gain without the SQS design's W (design.method = "
+                f"{setup.scenario.design.get('method', 'sqs')!r}): no common Lyapunov matrix to check on the "
+                f"sample's plant")
+    return (f"controller kind {kind!r} ran: the SQS certificate (W, K of eqs. 21-23) is not this controller's, "
+            f"so the rows carry none; its own certificate (on the design robot) is in own_certificate")
 
 
 def plant_model(scenario: Scenario) -> ReducedModel | PlantModel:
@@ -187,8 +221,13 @@ class CampaignPlan:
     def certificate(self, parts: ControllerParts, scenario: Scenario) -> dict:
         """The nominal design's certificate on the linearisations of the sample's plant (cached).
 
-        Returns ``{"certified", "cert_max_eig", "zoh_spectral_radius"}``.
+        Returns ``{"certified", "cert_max_eig", "zoh_spectral_radius"}``: null, NaN and NaN when the controller
+        has no SQS certificate (:func:`certificate_absence`).
         """
+        pair = sqs_certificate_pair(parts.setup)
+        if pair is None:
+            return {"certified": None, "cert_max_eig": math.nan, "zoh_spectral_radius": math.nan}
+        W, K = pair
         model = plant_model(scenario)
         key = (parts.key, _plant_key(model), scenario.simulation["control_period_s"],
                json.dumps(initial_pose(parts.setup, scenario.simulation).tolist())
@@ -205,9 +244,32 @@ class CampaignPlan:
             phi0 = initial_pose(parts.setup, scenario.simulation)[2]
             phi = phi0 + (ref.q2 - parts.setup.ticks.q2[0]) @ model.J[1]
         nom = linearise(model, t, rep.nominal.q2dot, phi)
-        cert = certify(rep.design.W, rep.design.K, list(nom.A), list(nom.B))
-        rho = zoh_spectral_radii(nom.A, nom.B, rep.design.K, scenario.simulation["control_period_s"])
+        cert = certify(W, K, list(nom.A), list(nom.B))
+        rho = zoh_spectral_radii(nom.A, nom.B, K, scenario.simulation["control_period_s"])
         out = {"certified": bool(cert.certified), "cert_max_eig": float(cert.max_eig),
                "zoh_spectral_radius": float(np.max(rho)) if len(rho) else math.nan}
         self._certs[key] = out
+        return out
+
+    def certificate_notes(self, scenarios) -> list[dict]:
+        """What the rows' certificate is, per distinct controller of ``scenarios`` (built here when not yet):
+        ``{"controller_kind", "certificate"}`` with ``certificate`` ``"sqs_common_lyapunov"`` (the controller's
+        W and K on each sample's plant), or ``None`` with ``reason`` and ``own_certificate`` (the controller's
+        :meth:`~controllers.Controller.certificate` on the design robot, as ``wmr-mj league`` reports it)."""
+        from wmr_mj.engines.run_extras import controller_certificate
+
+        out, seen = [], set()
+        for sc in scenarios:
+            parts = self.controller(sc)
+            if parts.key in seen:
+                continue
+            seen.add(parts.key)
+            setup = parts.setup
+            why = certificate_absence(setup)
+            note = {"controller_kind": setup.controller_kind or "sqs",
+                    "certificate": None if why else "sqs_common_lyapunov"}
+            if why:
+                note.update({"reason": why, "own_certificate": controller_certificate(setup)})
+            if note not in out:
+                out.append(note)
         return out

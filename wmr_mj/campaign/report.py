@@ -116,6 +116,14 @@ def _figures(campaign: Campaign, nums: dict, fig_dir: Path) -> dict:
     return names
 
 
+def _summary(out: Path) -> dict:
+    """``out/summary.json`` ({} when absent or unreadable)."""
+    try:
+        return json.loads((Path(out) / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+
+
 def _markdown(campaign: Campaign, nums: dict, figs: dict, out: Path) -> str:
     c = campaign
     L = [f"# Campaign {c.name}", ""]
@@ -130,6 +138,10 @@ def _markdown(campaign: Campaign, nums: dict, figs: dict, out: Path) -> str:
                                   for f in c.factors) + ".", "",
           "The controller is designed once on the nominal robot; the certificate of a row is the nominal "
           "design's W and K on the linearisations of that sample's plant (max eigenvalue < 0: certified).", ""]
+    L += [f"No certificate in the rows of controller kind `{n['controller_kind']}`: {n['reason']}.\n"
+          for n in _summary(out).get("certificates", []) if n.get("certificate") is None]
+    L += [f"Ignored factor `{k}`: every engine of the campaign ({', '.join(e)}) ignores it.\n"
+          for k, e in _summary(out).get("ignored_factors", {}).items()]
     for e, n in nums.items():
         o, ct = n["outcomes"], n["cert"]
         L += [f"## {e}", "", "| rows | tracked | failed | diverged | error |", "|---|---|---|---|---|",

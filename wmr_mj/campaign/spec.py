@@ -49,13 +49,17 @@ from wmr_mj.scenario import Scenario
 from wmr_mj.scenario.loading import deep_merge, load_scenario, packaged_scenario, validate
 from wmr_mj.shipped import shipped_dir
 
-__all__ = ["Campaign", "load_campaign", "campaign_from_text", "METRICS", "MAX_SAMPLES", "packaged_campaign"]
+__all__ = ["Campaign", "load_campaign", "campaign_from_text", "METRICS", "MAX_SAMPLES", "packaged_campaign",
+           "ENGINE_IGNORES"]
 
 #: Metrics a campaign can judge success by (keys of metrics.json).
 METRICS = tuple(k for k in METRIC_KEYS if k not in ("sim_time_s", "wall_time_s")) + (
     "max_abs_wheel_rate_rad_s", "max_abs_heading_error_rad")
 #: Most samples of one campaign (every sample is validated up front and its row kept).
 MAX_SAMPLES = 10_000_000
+#: Sections of scenario keys an engine never reads (the analytic engine integrates the reduced model, eq. 19,
+#: without MuJoCo's contact and encoder settings): a factor there changes nothing in that engine's rows.
+ENGINE_IGNORES = {"analytic": ("mujoco",), "mujoco": ()}
 _TOP = ("base", "set", "campaign", "factors", "nominal", "base_path")
 _CAMPAIGN_KEYS = ("name", "description", "samples", "seed", "method", "engines", "metric", "success_threshold",
                   "batch_s")
@@ -109,6 +113,12 @@ class Campaign:
     @property
     def factor_keys(self) -> list[str]:
         return [f.key for f in self.factors]
+
+    def ignored_factors(self) -> dict[str, list[str]]:
+        """``{factor key: the campaign's engines}`` for each factor that every engine of the campaign ignores
+        (:data:`ENGINE_IGNORES`): its samples run as if it were not set."""
+        return {f.key: list(self.engines) for f in self.factors
+                if all(f.key.partition(".")[0] in ENGINE_IGNORES.get(e, ()) for e in self.engines)}
 
     def sample_raw(self, i: int) -> dict:
         """The TOML data of sample ``i``'s scenario (nominal with the sample's factor values)."""

@@ -15,6 +15,7 @@ import signal
 import sys
 import threading
 import time
+import warnings
 from pathlib import Path
 
 from wmr_mj.campaign.executor import DaskRunner, make_batches, run_serial
@@ -22,7 +23,7 @@ from wmr_mj.campaign.plan import CampaignPlan, is_controller_key
 from wmr_mj.campaign.spec import Campaign
 from wmr_mj.campaign.store import ResultStore, open_store, read_results, success_of
 from wmr_mj.campaign.worker import Item
-from wmr_mj.errors import ConfigError
+from wmr_mj.errors import ConfigError, WmrWarning
 from wmr_mj.output import write_json_atomic
 
 __all__ = ["run_sweep", "SweepProgress", "summary_of", "Tally"]
@@ -100,6 +101,26 @@ def _plan(campaign: Campaign, items: list[Item]) -> CampaignPlan:
     return plan
 
 
+def _certificate_scenarios(campaign: Campaign, items: list[Item]) -> list:
+    """One scenario per distinct controller kind and design method among ``items`` (what decides whether the
+    rows carry the SQS certificate) for :meth:`CampaignPlan.certificate_notes`."""
+    firsts: dict = {}
+    for it in items:
+        firsts.setdefault((repr(it.point.get("controller.kind")), repr(it.point.get("design.method"))), it.sample_id)
+    return [campaign.sample_scenario(i) for i in firsts.values()]
+
+
+def campaign_notes(campaign: Campaign, plan: CampaignPlan, items: list[Item]) -> dict:
+    """``summary.json``'s ``certificates`` (:meth:`CampaignPlan.certificate_notes`) and ``ignored_factors``
+    (:meth:`Campaign.ignored_factors`); warns once per ignored factor, one line naming it and the engines."""
+    ignored = campaign.ignored_factors()
+    for key, engines in ignored.items():
+        warnings.warn(f"factors.{key}: every engine of the campaign ({', '.join(engines)}) ignores this key, so its "
+                      f"samples run as if it were not set", WmrWarning, stacklevel=3)
+    return {"certificates": plan.certificate_notes(_certificate_scenarios(campaign, items) or [campaign.nominal]),
+            "ignored_factors": ignored}
+
+
 def run_sweep(campaign: Campaign, out: Path, workers: int, scheduler: str | None, resume: bool,
               progress: bool, worker_writes: bool = False) -> tuple[dict, bool]:
     """Run (or resume) ``campaign`` into ``out``; returns the summary and whether it was interrupted.
@@ -116,6 +137,7 @@ def run_sweep(campaign: Campaign, out: Path, workers: int, scheduler: str | None
     items = [Item(i, e, campaign.points[i]) for i in range(campaign.samples) for e in campaign.engines
              if (i, e) not in done]
     plan = _plan(campaign, items)
+    notes = campaign_notes(campaign, plan, items)
     bar = SweepProgress(campaign.name, len(items), progress)
     interrupted = False
     steps_now = 0
@@ -135,7 +157,7 @@ def run_sweep(campaign: Campaign, out: Path, workers: int, scheduler: str | None
             steps_now += sum(int(r["robot_steps"]) for r in rows)
             bar.update(rows)
             write_json_atomic(out / "summary.json", summary_of(out, campaign, time.perf_counter() - t_run, steps_now,
-                                                               {"interrupted": False, **mode, **info}, tally))
+                                                               {"interrupted": False, **mode, **info, **notes}, tally))
 
     def on_term(signum, frame):  # SIGTERM stops like Ctrl-C: finished batches are on disk already
         raise KeyboardInterrupt
@@ -167,6 +189,6 @@ def run_sweep(campaign: Campaign, out: Path, workers: int, scheduler: str | None
         if own_term:
             signal.signal(signal.SIGTERM, prev)
     elapsed = (t_end if t_end is not None else time.perf_counter()) - t_run
-    summary = summary_of(out, campaign, elapsed, steps_now, {"interrupted": interrupted, **mode, **info})
+    summary = summary_of(out, campaign, elapsed, steps_now, {"interrupted": interrupted, **mode, **info, **notes})
     write_json_atomic(out / "summary.json", summary)
     return summary, interrupted

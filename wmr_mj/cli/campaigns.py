@@ -41,9 +41,12 @@ def cmd_sweep(args) -> int:
     workers = 0 if args.scheduler is not None else ((os.cpu_count() or 1) if args.workers is None else args.workers)
     out = Path(args.out) if args.out else Path("runs") / f"campaign-{campaign.name}-{time.strftime('%Y%m%d-%H%M%S')}"
     interrupted = False
+    from wmr_mj.cli import _warnings_shown
+
     try:
-        s = sweep(campaign, out, workers, args.scheduler, args.resume, progress_enabled(args),
-                  report=not args.no_report, worker_writes=args.worker_writes)
+        with _warnings_shown(False):  # one line each on stderr (summary.json records what they say)
+            s = sweep(campaign, out, workers, args.scheduler, args.resume, progress_enabled(args),
+                      report=not args.no_report, worker_writes=args.worker_writes)
     except Interrupted as e:
         s, interrupted = e.result, True
     except ConfigError as e:

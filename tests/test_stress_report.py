@@ -63,7 +63,7 @@ def test_findings_follow_the_numbers():
     nominal = {"mujoco": _fig(2e-4), "analytic": _fig(1e-4)}
     broken = {"mujoco": _fig(9.4, drift=9.4), "analytic": _fig(9.4)}
     s = stress_report.finding(broken, nominal)
-    assert s.startswith("**Breaks the path tracking**") and "9.4 m off" in s
+    assert s.startswith("**Breaks the path tracking**") and "ends 9.4 m from its reference point at equal time" in s
     fine = {"mujoco": _fig(4e-4, v=60.0, i=2.0), "analytic": _fig(1e-4)}
     s = stress_report.finding(fine, nominal)
     assert s.startswith("Tracking holds: the COM error is 2x nominal") and "peak voltage 60 V" in s and "2 A" in s
@@ -116,6 +116,6 @@ def test_summary_counts_and_limits_follow_the_numbers():
                             for e in ("analytic", "mujoco")}} for d in (0, 0.125, 0.25, 0.375, 0.5, 0.625, 0.75)]
     s = summary(rows, {}, {"paper_circle": {"inductance": (0.035, ind), "delay": ({}, dl)}})
     assert "on 1 of 3 stressed plants" in s and "a (1.5 mm)" in s and "It breaks on 2" in s
-    assert "**b** ends 9.39 m off the path" in s and "4.6e-05 rad" in s and "**c** diverges at t = 12.32 s" in s
+    assert "**b** ends 9.39 m from its reference point at equal time" in s and "4.6e-05 rad" in s and "**c** diverges at t = 12.32 s" in s
     assert "L/R of 10 ms on paper_circle" in s                     # 30 ms fails on MuJoCo: the last good is 10
     assert "sensing 0.25 ms and actuation 0.625 ms on paper_circle" in s

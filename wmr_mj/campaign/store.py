@@ -74,7 +74,8 @@ def schema_for(campaign: Campaign) -> pa.Schema:
 
 
 def success_of(row: dict, campaign: Campaign) -> bool:
-    """A sample tracks when it ran to the end and, with a threshold, its metric stays below it."""
+    """A sample tracks when it ran to the end and, with a threshold, its metric is at most the threshold
+    (``metric <= success_threshold``; NaN does not track)."""
     return _success(row, campaign.metric, campaign.success_threshold)
 
 

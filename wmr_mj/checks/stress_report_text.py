@@ -40,7 +40,8 @@ def finding(row: dict, nominal: dict) -> str:
     ratio = r["max_dist_m"] / n["max_dist_m"]
     unseen = r["final_odometry_drift_m"]
     if r["max_dist_m"] > BROKEN_DIST_M:
-        return (f"**Breaks the path tracking**: the COM ends {r['final_dist_m']:.3g} m off the path while the "
+        return (f"**Breaks the path tracking**: the COM ends {r['final_dist_m']:.3g} m from its reference point at "
+                f"equal time while the "
                 f"wheel-angle error stays {r['max_wheel_error_rad']:.2g} rad; the wheel feedback does not see it "
                 f"(odometry drift {unseen:.3g} m).")
     parts = [f"tracking holds: the COM error is {ratio:.3g}x nominal ({r['max_dist_m'] * 1e3:.3g} mm)"]
@@ -189,7 +190,8 @@ def summary(rows: list[dict], nominal: dict, limits: dict) -> str:
         if not r["completed"]:
             broke.append(f"**{row['label']}** diverges at t = {r['t_end_s']:.4g} s")
         elif r["max_dist_m"] > BROKEN_DIST_M:
-            broke.append(f"**{row['label']}** ends {r['final_dist_m']:.3g} m off the path while the wheel-angle error "
+            broke.append(f"**{row['label']}** ends {r['final_dist_m']:.3g} m from its reference point at equal time "
+                         f"while the wheel-angle error "
                          f"stays {r['max_wheel_error_rad']:.2g} rad (the wheel feedback cannot see it)")
         else:
             held.append(f"{row['label']} ({r['max_dist_m'] * 1e3:.3g} mm)")

@@ -1,4 +1,5 @@
-"""Command line: ``wmr-mj design | run | compare | report | inspect | schema | bench | control-rate | contact-study``.
+"""Command line: ``wmr-mj design | run | compare | report | inspect | schema | stress | bench | control-rate |
+contact-study | league | sweep | sweep-report | view``.
 
 A thin layer over the Python API (:mod:`wmr_mj.api`): argument parsing, printing and exit codes. Bad
 input (unknown keys, wrong types, missing files, ...) prints one line ``wmr-mj: error: ...`` and exits

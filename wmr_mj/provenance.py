@@ -5,13 +5,14 @@ Recorded with every recording so a run can be traced back to the code and librar
 
 from __future__ import annotations
 
+import hashlib
 import platform
 import subprocess
 import sys
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["package_versions", "git_revision", "PACKAGES"]
+__all__ = ["package_versions", "git_revision", "source_digest", "PACKAGES"]
 
 #: Distributions whose versions are recorded (those absent are recorded as ``"not installed"``).
 PACKAGES = ("wmr-mj", "numpy", "scipy", "mujoco", "rerun-sdk", "foxglove-sdk", "mcap")
@@ -65,3 +66,26 @@ def git_revision(path: Path | None = None) -> dict[str, str]:
     except (OSError, subprocess.SubprocessError):
         pass
     return out
+
+
+def source_digest(roots, suffixes: tuple[str, ...] = (".py", ".toml", ".xml")) -> str:
+    """SHA-256 of the files under the folders ``roots`` whose names end in ``suffixes`` (each named by its root's
+    folder name and its path below it, with its bytes, in sorted order; a root inside another is counted once, as
+    itself): equal digests, the same code and data, whether it runs from a git checkout (dirty or not) or from
+    an installed wheel (which holds ``scenarios`` and ``mjcf`` inside ``wmr_mj``).
+
+    Returns
+    -------
+    str
+        64 hex digits (of nothing when no root exists).
+    """
+    h = hashlib.sha256()
+    dirs = sorted({Path(r).resolve() for r in roots if Path(r).is_dir()}, key=lambda r: r.name)
+    for root in dirs:
+        inner = [d for d in dirs if d != root and root in d.parents]
+        for f in sorted(p for p in root.rglob("*") if p.is_file() and p.name.endswith(suffixes)
+                        and "__pycache__" not in p.parts and not any(d in p.parents for d in inner)):
+            h.update(f"{root.name}/{f.relative_to(root).as_posix()}\0".encode())
+            h.update(f.read_bytes())
+            h.update(b"\0")
+    return h.hexdigest()

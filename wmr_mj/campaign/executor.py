@@ -24,10 +24,15 @@ from wmr_mj.campaign.plan import CampaignPlan, is_controller_key
 from wmr_mj.campaign.worker import Item, error_row, run_and_write, run_items
 from wmr_mj.errors import ConfigError
 
-__all__ = ["make_batches", "estimate_item_s", "run_serial", "DaskRunner", "worker_versions", "ALLOWED_FAILURES"]
+__all__ = ["make_batches", "estimate_item_s", "run_serial", "DaskRunner", "worker_versions", "version_differences",
+           "ALLOWED_FAILURES", "WORKER_PACKAGES"]
 
 #: Worker deaths a task may cause on the embedded cluster before it counts as killing workers.
 ALLOWED_FAILURES = 2
+#: Distributions a worker must have at this process's versions (those of ``.ci/lock.txt`` that a row's numbers,
+#: its file or the cluster's protocol depend on), beside the same wmr-mj source (:func:`_versions`).
+WORKER_PACKAGES = ("wmr-mj", "numpy", "scipy", "mujoco", "numba", "llvmlite", "pyarrow", "pydantic", "tomli-w",
+                   "dask", "distributed")
 #: Rough rates for sizing batches: MuJoCo physics steps/s in the compiled loop, analytic RK4 substeps/s
 #: per sample vectorised.
 _RATE_MUJOCO, _RATE_ANALYTIC = 1.2e5, 1.0e6
@@ -104,9 +109,34 @@ def run_serial(plan: CampaignPlan, batches: list[list[Item]]) -> Iterator[list[d
 
 
 def _versions() -> dict:
-    from wmr_mj.provenance import package_versions
+    """This process's Python, :data:`WORKER_PACKAGES` versions, ``source`` (:func:`wmr_mj.provenance.source_digest`
+    of ``wmr_mj``, ``controllers``, the scenarios and the MJCF: the code that makes the rows, from a checkout or a
+    wheel) and ``git revision`` (``"unknown"`` outside a checkout)."""
+    from pathlib import Path
 
-    return package_versions(("wmr-mj", "mujoco", "numpy"))
+    import controllers
+    from wmr_mj.provenance import git_revision, package_versions, source_digest
+    from wmr_mj.shipped import shipped_dir
+
+    out = package_versions(WORKER_PACKAGES)
+    out["source"] = source_digest([Path(__file__).resolve().parents[1], Path(controllers.__file__).parent,
+                                   shipped_dir("scenarios"), shipped_dir("mjcf")])
+    out["git revision"] = git_revision()["revision"]
+    return out
+
+
+def version_differences(mine: dict, theirs: dict) -> list[str]:
+    """What differs between two :func:`_versions` (``"numpy 2.1.0 there, 2.2.6 here"``, digests and revisions
+    shortened to 12 digits); a git revision counts only when both sides know it (a wheel has none)."""
+    out = []
+    for k, here in mine.items():
+        there = theirs.get(k, "not reported")
+        if there == here or (k == "git revision" and "unknown" in (here, there)):
+            continue
+        if k in ("source", "git revision"):
+            here, there = here[:12], there[:12]
+        out.append(f"{k} {there} there, {here} here")
+    return out
 
 
 def _warm() -> bool:
@@ -203,11 +233,11 @@ class DaskRunner:
             raise ConfigError(f"--scheduler: the workers cannot run wmr-mj ({' '.join(str(e).split())[:300]}); "
                               f"install wmr-mj {mine['wmr-mj']} on them") from None
         for addr, v in sorted(theirs.items()):
-            for pkg in ("wmr-mj", "mujoco"):
-                if v.get(pkg) != mine[pkg]:
-                    self.close()
-                    raise ConfigError(f"--scheduler: worker {addr} has {pkg} {v.get(pkg)}, this process {mine[pkg]}; "
-                                      f"the workers need the same wmr-mj and mujoco versions (identical rows)")
+            diff = version_differences(mine, v)
+            if diff:
+                self.close()
+                raise ConfigError(f"--scheduler: worker {addr} differs from this process: {'; '.join(diff)}; the "
+                                  f"workers need the same wmr-mj source and library versions (identical rows)")
         warm = self.client.run(_warm)
         self.info = {"workers": len(theirs), "worker_addresses": sorted(theirs),
                      "scheduler": self.client.scheduler.address, "compiled_loop_on_workers": all(warm.values())}

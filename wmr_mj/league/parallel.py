@@ -1,6 +1,6 @@
 """The league's entries on the campaign executor: an embedded Dask ``LocalCluster`` of N single-threaded
 worker processes (:class:`wmr_mj.campaign.executor.DaskRunner`: started and stopped here, the workers'
-wmr-mj and MuJoCo versions checked, the compiled loop warmed up), one task per entry
+wmr-mj source and library versions checked, the compiled loop warmed up), one task per entry
 (:func:`wmr_mj.league.runner.run_entry`: a scenario and a controller on its engines, its files written by the
 worker). The rows come back to this process and are put in the league's order; a run is the same run on a
 worker as in this process, so the rows are those of ``--workers 0`` but for ``wall_time_s``.

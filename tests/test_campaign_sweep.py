@@ -74,11 +74,14 @@ def dask_cluster(tmp_path):
     port = _free_port()
     addr = f"tcp://127.0.0.1:{port}"
     log = open(tmp_path / "dask.log", "w")
+    # every port on loopback: without --dashboard-address the HTTP servers (started without a dashboard too) bind
+    # to all addresses
+    http = ["--no-dashboard", "--dashboard-address", "127.0.0.1:0"]
     procs = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--no-dashboard"], stdout=log, stderr=log, env=_env())]
+                               *http], stdout=log, stderr=log, env=_env())]
     for _ in range(2):
         procs.append(subprocess.Popen([sys.executable, "-m", "dask", "worker", addr, "--nthreads", "1", "--nworkers",
-                                       "1", "--host", "127.0.0.1", "--no-dashboard", "--death-timeout", "60"],
+                                       "1", "--host", "127.0.0.1", *http, "--death-timeout", "60"],
                                       stdout=log, stderr=log, env=_env()))
     from distributed import Client
 

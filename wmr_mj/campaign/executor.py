@@ -207,8 +207,11 @@ class DaskRunner:
             self._config = dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
                                             "distributed.worker.daemon": False,
                                             "distributed.worker.profile.enabled": False})
+            # every port on loopback: the scheduler's HTTP server (which it starts even without a dashboard) on a
+            # free port of 127.0.0.1, not on 8787 (taken: a warning), the workers' and nannies' on their host
             self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                        dashboard_address=None, silence_logs=logging.CRITICAL)
+                                        host="127.0.0.1", dashboard_address=None, silence_logs=logging.CRITICAL,
+                                        scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
             self.client = Client(self.cluster)
         else:
             try:

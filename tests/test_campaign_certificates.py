@@ -92,3 +92,20 @@ def test_a_factor_one_engine_reads_is_not_warned_about(tmp_path, capsys):
     _, _, summary, err = _sweep(tmp_path, capsys, engines='["analytic", "mujoco"]', factor="mujoco.wheel_friction",
                                 interval="[0.2, 1.0]")
     assert "ignores" not in err and summary["ignored_factors"] == {}
+
+
+def test_an_lmi_gain_has_no_sqs_certificate_in_the_rows():
+    """``design.method = "lmi_min_gain"``: the SQS law runs the LMI gain (about 107 V/rad on the diagonal, the SQS
+    design's is 4240), which the design's W does not certify; the rows must not show the SQS design's certificate."""
+    from wmr_mj.campaign.plan import CampaignPlan, certificate_absence, sqs_certificate_pair
+    from wmr_mj.scenario import apply_overrides, load_scenario
+
+    sc = apply_overrides(load_scenario("paper_circle"), ['design.method="lmi_min_gain"', "simulation.duration_s=0.2"])
+    plan = CampaignPlan(sc)
+    parts = plan.controller(sc)
+    K = parts.setup.controller.K
+    assert round(K[0, 0]) == 107 and round(parts.setup.report.design.K[0, 0]) == 4240
+    assert sqs_certificate_pair(parts.setup) is None
+    assert "lmi_min_gain" in certificate_absence(parts.setup)
+    cert = plan.certificate(parts, sc)
+    assert cert["certified"] is None and math.isnan(cert["cert_max_eig"])

@@ -116,7 +116,7 @@ def certificate_absence(setup: ClosedLoopSetup) -> str:
                 f"{setup.scenario.design.get('method', 'sqs')!r}): no common Lyapunov matrix to check on the "
                 f"sample's plant")
     return (f"controller kind {kind!r} ran: the SQS certificate (W, K of eqs. 21-23) is not this controller's, "
-            f"so the rows carry none; its own certificate (on the design robot) is in own_certificate")
+            f"so the rows carry none")
 
 
 def plant_model(scenario: Scenario) -> ReducedModel | PlantModel:

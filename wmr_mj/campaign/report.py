@@ -136,10 +136,12 @@ def _markdown(campaign: Campaign, nums: dict, figs: dict, out: Path) -> str:
              if c.success_threshold is not None else ", a sample tracks when it completes") + ".", "",
           "Factors: " + "; ".join(f"`{f.key}` {f.dist} {list(f.params) if f.dist != 'normal' else dict(zip(('mean', 'sd'), f.params))}"
                                   for f in c.factors) + ".", "",
-          "The controller is designed once on the nominal robot; the certificate of a row is the nominal "
-          "design's W and K on the linearisations of that sample's plant (max eigenvalue < 0: certified).", ""]
-    L += [f"No certificate in the rows of controller kind `{n['controller_kind']}`: {n['reason']}.\n"
-          for n in _summary(out).get("certificates", []) if n.get("certificate") is None]
+          "The controller is designed once on the nominal robot; the certificate of a row of the SQS law is the "
+          "nominal design's W and K on the linearisations of that sample's plant (max eigenvalue < 0: certified).", ""]
+    L += [f"No certificate in the rows of controller kind `{n['controller_kind']}`: {n['reason']}; its own "
+          f"certificate on the design robot (`summary.json`, `certificates`): "
+          + ", ".join(f"{k} {_fmt(v)}" for k, v in n.get("own_certificate", {}).items() if not isinstance(v, (list, dict)))
+          + ".\n" for n in _summary(out).get("certificates", []) if n.get("certificate") is None]
     L += [f"Ignored factor `{k}`: every engine of the campaign ({', '.join(e)}) ignores it.\n"
           for k, e in _summary(out).get("ignored_factors", {}).items()]
     for e, n in nums.items():

@@ -74,6 +74,13 @@ def source_digest(roots, suffixes: tuple[str, ...] = (".py", ".toml", ".xml")) -
     itself): equal digests, the same code and data, whether it runs from a git checkout (dirty or not) or from
     an installed wheel (which holds ``scenarios`` and ``mjcf`` inside ``wmr_mj``).
 
+    Parameters
+    ----------
+    roots : iterable of path-like
+        Folders to hash (those that do not exist are left out).
+    suffixes : tuple of str
+        File name endings to hash.
+
     Returns
     -------
     str

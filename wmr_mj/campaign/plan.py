@@ -219,7 +219,8 @@ class CampaignPlan:
         return len(keys)
 
     def certificate(self, parts: ControllerParts, scenario: Scenario) -> dict:
-        """The nominal design's certificate on the linearisations of the sample's plant (cached).
+        """The running SQS law's certificate (its W and K, :func:`sqs_certificate_pair`) on the linearisations of
+        the sample's plant (cached).
 
         Returns ``{"certified", "cert_max_eig", "zoh_spectral_radius"}``: null, NaN and NaN when the controller
         has no SQS certificate (:func:`certificate_absence`).

@@ -31,6 +31,7 @@ def cmd_sweep(args) -> int:
     from wmr_mj.api.runs import Interrupted
     from wmr_mj.api.sweeps import sweep
     from wmr_mj.campaign.spec import load_campaign
+    from wmr_mj.cli import _warnings_shown
     from wmr_mj.output import progress_enabled
 
     campaign = load_campaign(args.campaign)
@@ -41,8 +42,6 @@ def cmd_sweep(args) -> int:
     workers = 0 if args.scheduler is not None else ((os.cpu_count() or 1) if args.workers is None else args.workers)
     out = Path(args.out) if args.out else Path("runs") / f"campaign-{campaign.name}-{time.strftime('%Y%m%d-%H%M%S')}"
     interrupted = False
-    from wmr_mj.cli import _warnings_shown
-
     try:
         with _warnings_shown(False):  # one line each on stderr (summary.json records what they say)
             s = sweep(campaign, out, workers, args.scheduler, args.resume, progress_enabled(args),

@@ -6,13 +6,14 @@ back to the code and libraries that made it (and reproduced with the lock, ``.ci
 
 from __future__ import annotations
 
+import hashlib
 import platform
 import subprocess
 import sys
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["package_versions", "git_revision", "provenance", "PACKAGES"]
+__all__ = ["package_versions", "git_revision", "provenance", "source_digest", "PACKAGES"]
 
 #: Distributions whose versions are recorded (those absent are recorded as ``"not installed"``): every one
 #: whose version can change a number (numpy, scipy, mujoco, numba), a recording (rerun-sdk, foxglove-sdk,
@@ -80,3 +81,33 @@ def git_revision(path: Path | None = None) -> dict[str, str]:
     except (OSError, subprocess.SubprocessError):
         pass
     return out
+
+
+def source_digest(roots, suffixes: tuple[str, ...] = (".py", ".toml", ".xml")) -> str:
+    """SHA-256 of the files under the folders ``roots`` whose names end in ``suffixes`` (each named by its root's
+    folder name and its path below it, with its bytes, in sorted order; a root inside another is counted once, as
+    itself): equal digests, the same code and data, whether it runs from a git checkout (dirty or not) or from
+    an installed wheel (which holds ``scenarios`` and ``mjcf`` inside ``wmr_mj``).
+
+    Parameters
+    ----------
+    roots : iterable of path-like
+        Folders to hash (those that do not exist are left out).
+    suffixes : tuple of str
+        File name endings to hash.
+
+    Returns
+    -------
+    str
+        64 hex digits (of nothing when no root exists).
+    """
+    h = hashlib.sha256()
+    dirs = sorted({Path(r).resolve() for r in roots if Path(r).is_dir()}, key=lambda r: r.name)
+    for root in dirs:
+        inner = [d for d in dirs if d != root and root in d.parents]
+        for f in sorted(p for p in root.rglob("*") if p.is_file() and p.name.endswith(suffixes)
+                        and "__pycache__" not in p.parts and not any(d in p.parents for d in inner)):
+            h.update(f"{root.name}/{f.relative_to(root).as_posix()}\0".encode())
+            h.update(f.read_bytes())
+            h.update(b"\0")
+    return h.hexdigest()

@@ -31,6 +31,7 @@ def cmd_sweep(args) -> int:
     from wmr_mj.api.runs import Interrupted
     from wmr_mj.api.sweeps import sweep
     from wmr_mj.campaign.spec import load_campaign
+    from wmr_mj.cli import _warnings_shown
     from wmr_mj.output import progress_enabled
 
     campaign = load_campaign(args.campaign)
@@ -42,8 +43,9 @@ def cmd_sweep(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / f"campaign-{campaign.name}-{time.strftime('%Y%m%d-%H%M%S')}"
     interrupted = False
     try:
-        s = sweep(campaign, out, workers, args.scheduler, args.resume, progress_enabled(args),
-                  report=not args.no_report, worker_writes=args.worker_writes)
+        with _warnings_shown(False):  # one line each on stderr (summary.json records what they say)
+            s = sweep(campaign, out, workers, args.scheduler, args.resume, progress_enabled(args),
+                      report=not args.no_report, worker_writes=args.worker_writes)
     except Interrupted as e:
         s, interrupted = e.result, True
     except ConfigError as e:

@@ -2,13 +2,15 @@
 
 For a law ``V_k = sat(v0_k + G_k (x_ref,k - x_k))`` (:class:`controllers.LinearLaw`) the whole per-tick work of
 :class:`~wmr_mj.engines.mujoco_engine.MujocoEngine` runs in one numba function that calls the wheel's own
-libmujoco (``mj_step1``, ``mj_step2``, ``mj_step``) through C function pointers, on the ``mjModel*``/``mjData*``
-of the Python objects (``MjModel._address``, ``MjData._address``) and numpy views of ``sensordata`` and
-``ctrl``. Per tick, exactly as the Python loop: ``mj_step1``; copy ``sensordata``; the divergence check; the
+libmujoco (``mj_step1``, ``mj_step2``, ``mj_step``, ``mj_getState``) through C function pointers, on the
+``mjModel*``/``mjData*`` of the Python objects (``MjModel._address``, ``MjData._address``) and numpy views of
+``sensordata`` and ``ctrl``. Per tick, exactly as the Python loop: ``mj_step1``; copy ``sensordata``; the divergence check; the
 encoder model (floor to the count grid, noise drawn before the run); the law, in the same order of floating-point
 operations as :meth:`controllers.TrackingController.voltage` (so the run is bit-identical to the Python loop,
 tested); ``mj_step2`` and ``mj_step`` for the rest of the hold; the check that MuJoCo did not reset a diverged
-simulation (``mjData.time`` read at its offset, found once per process by writing known values).
+simulation: ``mjData.time``, copied by MuJoCo's ``mj_getState(m, d, state, mjSTATE_TIME)`` into a one-element
+buffer, must have grown over the hold (the Python loop's check on ``d.time``). The time the loop read last is kept
+(:attr:`LinearLoop.time_s`): it is MuJoCo's ``d.time`` itself, not a count of steps.
 
 The loop runs in chunks of ticks, so Ctrl-C (handled between chunks) and the progress bar still work. Function
 addresses and model pointers are arguments, not constants, so the machine code is cached on disk by numba
@@ -19,7 +21,6 @@ from __future__ import annotations
 
 import ctypes
 import os
-import struct
 from functools import lru_cache
 
 import numpy as np
@@ -28,6 +29,8 @@ __all__ = ["available", "LinearLoop", "CHUNK_TICKS"]
 
 #: Ticks per compiled call (Ctrl-C and progress are handled between chunks).
 CHUNK_TICKS = 4096
+#: ``mjSTATE_TIME`` of ``mjtState`` (mjtype.h): the state component ``mjData.time``.
+_STATE_TIME = 1
 
 try:  # numba is a dependency; without it (or with WMR_MJ_NO_COMPILED=1) the engine keeps its Python loop
     import numba
@@ -44,8 +47,9 @@ def available() -> bool:
 
 
 @lru_cache(maxsize=1)
-def _mujoco_functions() -> tuple[int, int, int]:
-    """Addresses of ``mj_step``, ``mj_step1``, ``mj_step2`` in the libmujoco the Python bindings use."""
+def _mujoco_functions() -> tuple[int, int, int, int]:
+    """Addresses of ``mj_step``, ``mj_step1``, ``mj_step2``, ``mj_getState`` in the libmujoco the Python bindings
+    use."""
     import mujoco
 
     folder = os.path.dirname(mujoco.__file__)
@@ -54,28 +58,8 @@ def _mujoco_functions() -> tuple[int, int, int]:
     if not names:  # pragma: no cover - every mujoco wheel ships it
         raise RuntimeError(f"no libmujoco in {folder}")
     lib = ctypes.CDLL(os.path.join(folder, names[-1]))
-    return tuple(ctypes.cast(getattr(lib, f), ctypes.c_void_p).value for f in ("mj_step", "mj_step1", "mj_step2"))
-
-
-@lru_cache(maxsize=1)
-def _time_offset() -> int:
-    """Byte offset of ``time`` in ``mjData``: found by writing two known values and finding both (then restored)."""
-    import mujoco
-
-    m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><freejoint/><geom size='0.1'/></body></worldbody></mujoco>")
-    d = mujoco.MjData(m)
-    a, b = 12345.678901234567, -987.6543210987654
-    step, off = 512, 0
-    while off < (1 << 22):
-        d.time = a
-        chunk = ctypes.string_at(d._address + off, step)
-        for i in range(0, step, 8):
-            if struct.unpack_from("d", chunk, i)[0] == a:
-                d.time = b
-                if struct.unpack_from("d", ctypes.string_at(d._address + off + i, 8))[0] == b:
-                    return off + i
-        off += step
-    raise RuntimeError("mjData.time not found")  # pragma: no cover
+    return tuple(ctypes.cast(getattr(lib, f), ctypes.c_void_p).value for f in ("mj_step", "mj_step1", "mj_step2",
+                                                                                     "mj_getState"))
 
 
 if numba is not None:
@@ -95,22 +79,29 @@ if numba is not None:
         return sig, codegen
 
     @intrinsic
-    def _load_f64(typingctx, addr):
-        """The double at address ``addr``."""
-        sig = types.float64(types.int64)
+    def _get_state(typingctx, fn, m, d, buf, sig):
+        """``fn(m, d, buf, sig)`` for MuJoCo's ``void mj_getState(const mjModel*, const mjData*, mjtNum*, int)``
+        at address ``fn`` (``buf`` the address of the output doubles, ``sig`` the ``mjtState`` bits)."""
+        sg = types.void(types.int64, types.int64, types.int64, types.int64, types.int64)
 
         def codegen(context, builder, signature, args):
-            p = builder.inttoptr(args[0], ir.DoubleType().as_pointer())
-            return builder.load(p)
+            f, x, y, z, bits = args
+            fnty = ir.FunctionType(ir.VoidType(), [_ptr, _ptr, ir.DoubleType().as_pointer(), ir.IntType(32)])
+            builder.call(builder.inttoptr(f, fnty.as_pointer()),
+                         [builder.inttoptr(x, _ptr), builder.inttoptr(y, _ptr),
+                          builder.inttoptr(z, ir.DoubleType().as_pointer()), builder.trunc(bits, ir.IntType(32))])
+            return context.get_dummy_value()
 
-        return sig, codegen
+        return sg, codegen
 
     @numba.njit(cache=True, nogil=True)
-    def _run_chunk(k0, k1, n, nrest, fns, m_adr, d_adr, t_adr, sd, u, sens, volt, a_q, noisy, quantum, noise, meas,
+    def _run_chunk(k0, k1, n, nrest, fns, m_adr, d_adr, t_buf, sd, u, sens, volt, a_q, noisy, quantum, noise, meas,
                    v0, gain, single, ref, vmax, limited, diverged_rate, t_prev):
         """Ticks ``k0 .. k1-1``; returns ``(status, k, t_prev)``: status 0 chunk done, 1 finished (k == n written),
-        2 diverged at tick k (reading kept as row k), 3 MuJoCo reset the data in the hold after tick k."""
-        f_step, f_step1, f_step2 = fns[0], fns[1], fns[2]
+        2 diverged at tick k (reading kept as row k), 3 MuJoCo reset the data in the hold after tick k. ``t_prev`` is
+        ``mjData.time`` [s] after the last hold, read into ``t_buf`` (one double) by ``mj_getState``."""
+        f_step, f_step1, f_step2, f_state = fns[0], fns[1], fns[2], fns[3]
+        t_adr = t_buf.ctypes.data
         nsd = sd.shape[0]
         for k in range(k0, k1):
             _call2(f_step1, m_adr, d_adr)
@@ -158,7 +149,8 @@ if numba is not None:
             _call2(f_step2, m_adr, d_adr)
             for _ in range(nrest):
                 _call2(f_step, m_adr, d_adr)
-            t = _load_f64(t_adr)
+            _get_state(f_state, m_adr, d_adr, t_adr, _STATE_TIME)
+            t = t_buf[0]
             if t <= t_prev:
                 return 3, k, t_prev
             t_prev = t
@@ -188,7 +180,7 @@ class LinearLoop:
         self.m, self.d = m, d
         self.n, self.nrest = int(n), int(nsub) - 1
         self.fns = np.array(_mujoco_functions(), dtype=np.int64)
-        self.t_adr = d._address + _time_offset()
+        self.t_buf = np.zeros(1)
         self.sd, self.u = d.sensordata, d.ctrl
         self.sens, self.volt, self.a_q = sens, volt, int(a_q)
         self.noisy = noise is not None
@@ -203,17 +195,19 @@ class LinearLoop:
         self.vmax = float(law.supply_voltage_v) if self.limited else 0.0
         self.diverged_rate = float(DIVERGED_RATE_RAD_S)
         self.k_written = -1
+        self.time_s = float(d.time)  # mjData.time [s] read after the last hold that passed the reset check
         self._chunk(0, 0, float(d.time))  # compile, or load the cached machine code, before the timed run
 
     def _chunk(self, k0: int, k1: int, t_prev: float):
-        return _run_chunk(k0, k1, self.n, self.nrest, self.fns, self.m._address, self.d._address, self.t_adr, self.sd,
+        return _run_chunk(k0, k1, self.n, self.nrest, self.fns, self.m._address, self.d._address, self.t_buf, self.sd,
                           self.u, self.sens, self.volt, self.a_q, self.noisy, self.quantum, self.noise, self.meas,
                           self.v0, self.gain, self.single, self.ref, self.vmax, self.limited, self.diverged_rate,
                           t_prev)
 
     def run(self, progress=None) -> tuple[bool, int, str, int]:
         """Run all ticks; returns ``(completed, k_done, reason, k_written)`` like the Python loop (a
-        ``KeyboardInterrupt`` between chunks propagates with ``self.k_written`` set)."""
+        ``KeyboardInterrupt`` between chunks propagates with ``self.k_written`` set); :attr:`time_s` is then
+        ``mjData.time`` as the loop read it after its last hold."""
         n = self.n
         t_prev = float(self.d.time)
         self.k_written = -1
@@ -221,6 +215,7 @@ class LinearLoop:
         while True:
             k1 = min(n + 1, k0 + CHUNK_TICKS)
             status, k, t_prev = self._chunk(k0, k1, t_prev)
+            self.time_s = t_prev
             if status == 1:
                 self.k_written = n
                 return True, n, "", n

@@ -4,9 +4,13 @@ Errors of the COM S against its reference at equal time, resolved in the referen
 *along-track* error is the component along the path tangent (positive ahead), the *cross-track* error the
 component across it (positive to the left); with the heading error ``phi - phi_ref``. For each: the maximum
 of the absolute value, the RMS over the run, and the integral of the absolute error (IAE, trapezoid over time).
-Electrical: the energy drawn from the supply, ``int sum_wheels V i dt`` (signed: braking returns energy), the
-time during which a motor voltage sits at the supply limit, and the peak current. The current is the engine's
-(``info["extras"]["motor_current_a"]``: quasi-static, eq. 18, unless the plant models it).
+Electrical: the energy drawn from the supply, ``int sum_wheels V i dt`` (signed: braking returns energy) with ``V``
+the voltage the motors receive, the time during which a commanded motor voltage sits at the supply limit, and the
+peak current. The current is the engine's (``info["extras"]["motor_current_a"]``: quasi-static, eq. 18, at the
+voltage the motors receive, unless the plant models it). Per hold the energy is the trapezoid of the power over its
+start and end: without an actuation delay the held command times the mean of the two currents, with one
+``(V_start i_start + V_end i_end) / 2`` with the applied voltages of ``voltage_applied_v``/``voltage_applied_end_v``
+(:func:`~wmr_mj.engines.run_extras.applied_voltage_v`).
 """
 
 from __future__ import annotations
@@ -65,7 +69,13 @@ def comparison_metrics(ts: TimeSeries) -> dict:
     if "motor_current_a" in ex:
         i0 = np.asarray(ex["motor_current_a"], float)[:n]
         i1 = np.asarray(ex.get("motor_current_end_a", i0), float)[:n]
-        out["electrical_energy_j"] = float(np.sum(dt[:, None] * volt[:-1] * 0.5 * (i0[:-1] + i1[:-1])))
+        if "voltage_applied_v" in ex:  # an actuation delay: the voltage the motors receive changes within a hold
+            v0 = np.asarray(ex["voltage_applied_v"], float)[:n]
+            v1 = np.asarray(ex["voltage_applied_end_v"], float)[:n]
+            energy = dt[:, None] * 0.5 * (v0[:-1] * i0[:-1] + v1[:-1] * i1[:-1])
+        else:
+            energy = dt[:, None] * volt[:-1] * 0.5 * (i0[:-1] + i1[:-1])
+        out["electrical_energy_j"] = float(np.sum(energy))
         out["max_abs_current_a"] = float(max(np.max(np.abs(i0)), np.max(np.abs(i1))))
     vmax = ex.get("supply_voltage_v")
     if vmax is not None:

@@ -29,7 +29,7 @@ import numpy as np
 
 from wmr_mj.engines import compiled_linear
 from wmr_mj.engines.controller_driver import engine_law
-from wmr_mj.engines.run_extras import recorded_extras, run_extras
+from wmr_mj.engines.run_extras import applied_voltage_v, recorded_extras, run_extras
 from wmr_mj.engines.setup import ClosedLoopSetup
 from wmr_mj.plant.compiled import Plant, plant_for
 from wmr_mj.plant.motors import motor_state_at
@@ -218,12 +218,18 @@ class MujocoEngine:
 def _slip_and_extras(setup, m, adr, sens, q2dot, yaw, volt, acts=None) -> dict:
     """Wheel slip [m/s], motor torques [N m], motor currents [A] and castor angle [rad] from the recorded sensors.
 
+    ``volt`` are the commanded voltages; with an actuation delay the currents and torques are those of the voltage
+    the motors receive at the ticks (:func:`~wmr_mj.engines.run_extras.applied_voltage_v`). ``acts``: the dcmotor
+    current states at the ticks (see :func:`~wmr_mj.engines.plant_extras._plant_extras`).
+
     Longitudinal slip of a wheel is its hub's forward speed minus ``r theta'`` (positive: the
     ground moves the wheel faster than it turns); lateral slip its hub's sideways speed. The hub
     velocity is ``v_S + omega x (hub - S)`` with the hub ``(-d, -/+b)`` from S in the chassis frame
     (``b`` and the wheel radii of the plant, ``d`` of S).
     """
     if setup.stressed:
+        if setup.actuation_delay_steps:
+            volt = applied_voltage_v(volt, setup.feedforward_v[0], setup.actuation_delay_steps, setup.substeps)[0]
         return _plant_extras(setup, m, adr, sens, q2dot, yaw, volt, acts)
     p = setup.params
     lv, av = adr["S_linvel"], adr["chassis_angvel"]

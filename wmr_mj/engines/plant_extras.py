@@ -14,9 +14,10 @@ __all__ = ["_plant_extras"]
 def _plant_extras(setup, m, adr, sens, q2dot, yaw, volt, acts=None) -> dict:
     """Wheel slip [m/s], motor torques [N m], motor currents [A] and castor angle [rad] (see the module doc).
 
+    ``volt`` are the voltages the motors receive at the ticks [V] (with an actuation delay not the commanded ones).
     ``acts`` are the dcmotor activation states at the ticks (the scaled currents ``i' = (K_T/K_b) i`` of
     :mod:`wmr_mj.plant.motors`), or None for quasi-static motors: then ``i = (V - K_b N theta')/R_a``
-    for the tick's voltage, clamped like the actuator.
+    for the tick's voltage, clamped like the actuator. The torque is ``N K_T i``.
     """
     pl = setup.plant
     b, d = pl.robot.b_m, setup.params.d_m

@@ -5,8 +5,12 @@ log these on purpose.)
 
 * ``motor_current_a``, ``motor_current_end_a`` (n, 2): armature current at the start and at the end of each
   hold of the voltage [A]: quasi-static (inductance neglected, eq. 18), ``i = (V - N K_b theta') / R_a`` with the
-  true wheel rates and the plant's motor constants per side (``[plant]``), or the engine's current state when the
-  plant's motors have an inductance (``[motor] model = "dcmotor"``); the last row's end is its start;
+  voltage the motors receive there, the true wheel rates and the plant's motor constants per side (``[plant]``),
+  or the engine's current state when the plant's motors have an inductance (``[motor] model = "dcmotor"``); the
+  last row's end is its start;
+* ``voltage_applied_v``, ``voltage_applied_end_v`` (n, 2), with an actuation delay only: the voltage the motors
+  receive in the first and in the last physics step of each hold [V] (:func:`applied_voltage_v`); without a delay
+  it is the commanded voltage ``TimeSeries.voltage``;
 * ``supply_voltage_v``: the supply limit of the run [V] (absent when unlimited);
 * ``controller_kind``, ``controller_params``: which controller ran, with what;
 * ``pose_estimate`` (n, 3) and ``pose_estimate_valid`` (n,): the pose estimate the controller was given (with a
@@ -21,7 +25,7 @@ from controllers import TrackingController
 
 from wmr_mj.engines.controller_driver import EngineLaw
 
-__all__ = ["run_extras", "motor_current_a", "controller_identity", "controller_certificate", "controller_record",
+__all__ = ["run_extras", "motor_current_a", "applied_voltage_v", "controller_identity", "controller_certificate", "controller_record",
            "recorded_extras"]
 
 
@@ -30,6 +34,43 @@ def motor_current_a(plant, voltage: np.ndarray, q2dot: np.ndarray) -> np.ndarray
     constants of ``plant`` (a :class:`~wmr_mj.model.plant_params.PlantParams`, per side)."""
     Kb, Ra = np.asarray(plant.K_b_Vs, float), np.asarray(plant.R_a_ohm, float)
     return (np.asarray(voltage, float) - plant.robot.N * Kb * np.asarray(q2dot, float)) / Ra
+
+
+def applied_voltage_v(voltage: np.ndarray, v_before, delay_steps: int, substeps: int) -> tuple[np.ndarray, np.ndarray]:
+    """The voltage [V] the motors receive in the first and in the last physics step of each hold, with an actuation
+    delay of ``delay_steps`` physics steps.
+
+    Physics step ``s`` (tick ``k`` holds steps ``k substeps .. (k+1) substeps - 1``) applies the command of step
+    ``s - delay_steps``, i.e. ``voltage[(s - delay_steps) // substeps]``, and ``v_before`` (right, left) while
+    ``s < delay_steps`` (before t = 0 the robot rolled steadily at the feedforward): MuJoCo's native actuator delay
+    (``nsample``/``delay``, :mod:`wmr_mj.plant.motors`) and the analytic engine's delay line alike.
+
+    Parameters
+    ----------
+    voltage : (m, 2) array
+        Commanded voltages at the ticks [V].
+    v_before : (2,) array
+        The command before t = 0 [V].
+    delay_steps, substeps : int
+        Actuation delay and hold length in physics steps.
+
+    Returns
+    -------
+    start, end : (m, 2) arrays
+        The applied voltage in each hold's first and last step; the last row's end is its start.
+    """
+    v = np.asarray(voltage, float)
+    steps = np.arange(len(v)) * int(substeps)
+
+    def at(s):
+        src = s - int(delay_steps)
+        return np.where((src >= 0)[:, None], v[np.maximum(src, 0) // int(substeps)],
+                        np.asarray(v_before, float)[None, :])
+
+    start, end = at(steps), at(steps + int(substeps) - 1)
+    if len(v):
+        end[-1] = start[-1]
+    return start, end
 
 
 def controller_identity(setup) -> tuple[str, dict]:
@@ -69,18 +110,24 @@ def controller_record(setup) -> dict:
 
 def run_extras(setup, law: EngineLaw, q2: np.ndarray, q2dot_true: np.ndarray, voltage: np.ndarray,
                current_state: np.ndarray | None = None) -> dict:
-    """The ``info`` entries above for the rows that ran (``current_state``: the motors' current at the ticks [A]
-    when the engine integrates it, i.e. with an inductance)."""
+    """The ``info`` entries above for the rows that ran (``voltage``: the commanded voltages; ``current_state``: the
+    motors' current at the ticks [A] when the engine integrates it, i.e. with an inductance)."""
     out: dict = {}
+    delay = setup.actuation_delay_steps
+    if delay:
+        v_start, v_end = applied_voltage_v(voltage, setup.feedforward_v[0], delay, setup.substeps)
+        out["voltage_applied_v"], out["voltage_applied_end_v"] = v_start, v_end
+    else:
+        v_start = v_end = voltage
     if current_state is not None:
         i_start = np.asarray(current_state, float)[: len(voltage)]
         i_end = i_start.copy()
         i_end[:-1] = i_start[1:]
     else:
-        i_start = motor_current_a(setup.plant, voltage, q2dot_true)
+        i_start = motor_current_a(setup.plant, v_start, q2dot_true)
         i_end = i_start.copy()
         if len(voltage) > 1:
-            i_end[:-1] = motor_current_a(setup.plant, voltage[:-1], q2dot_true[1:])
+            i_end[:-1] = motor_current_a(setup.plant, v_end[:-1], q2dot_true[1:])
     out["motor_current_a"], out["motor_current_end_a"] = i_start, i_end
     vmax = setup.scenario.controller.get("supply_voltage_v")
     if vmax is not None:

@@ -4,6 +4,9 @@
   (``info["motor_current_a"]`` and the extras) and the metered energy use that voltage on both engines, checked
   against what MuJoCo applied step by step in a replay of the run (``d.actuator_force`` of each step), against
   the analytic engine's own delay line, and by recomputing the energy from the logged arrays.
+* MuJoCo's ``<dcmotor>`` with an inductance computes its force from the current at the *end* of the step
+  (``actearly``): the logged wheel torque is the force MuJoCo applied in the step after each tick, checked against
+  ``d.qfrc_actuator`` in a replay.
 """
 
 from __future__ import annotations
@@ -125,3 +128,27 @@ def test_applied_voltage_of_a_delay_longer_than_a_hold():
     assert start[:, 0].tolist() == [9.0, 9.0, 1.0, 2.0]
     # steps 1, 3, 5 end them: commands of steps -2, 0, 2 = before, tick 0, tick 1; the last row's end is its start
     assert end[:, 0].tolist() == [9.0, 1.0, 2.0, 2.0] and end[:, 1].tolist() == [-9.0, -1.0, -2.0, -2.0]
+
+
+def test_dcmotor_torque_is_what_mujoco_applied_in_the_step_after_the_tick():
+    sc, setup = _setup("circle_dcmotor", 0.5)
+    assert setup.substeps == 1
+    ts = MujocoEngine().run(setup)
+    n = len(ts.t)
+    qfrc = np.zeros((n, 2))
+
+    def on_step(k, j, m, d, w):
+        qfrc[k] = d.qfrc_actuator[[m.joint(f"wheel_{s}").dofadr[0] for s in ("right", "left")]]
+
+    q = _replay(sc, setup, ts.voltage, on_step)
+    assert np.array_equal(q, ts.q2)
+    tau = ts.info["motor_torque_Nm"]
+    scale = np.max(np.abs(tau))
+    assert scale > 0.2
+    assert np.max(np.abs(tau[:-1] - qfrc[:-1])) < 1e-12 * scale
+    # the dcmotor applies the current at the end of its step: the torque of tick k is N K_T i at tick k + 1 (one
+    # step a hold), not at tick k (which lags by a step: up to 0.047 N m here)
+    pl = setup.plant
+    of_current = pl.robot.N * np.asarray(pl.K_T_NmA) * ts.info["motor_current_a"]
+    assert np.max(np.abs(tau[:-1] - of_current[1:])) < 1e-12 * scale
+    assert np.max(np.abs(tau - of_current)) > 0.04

@@ -97,8 +97,10 @@ class MujocoEngine:
         # motor states to record (MuJoCo's native delays act inside mj_step, so they need nothing of the loop)
         use_compiled = (law.linear is not None and self.compiled is not False and not res and not na
                         and compiled_linear.available())
-        if na:
+        if na:  # the motors' current states at the ticks, and the actuator forces of the step after each tick
             act, acts = d.act, np.zeros((n + 1, na))
+            force, forces = d.actuator_force[:2], np.zeros((n + 1, 2))
+            k_force = -1
         # encoder model, drawn before the run (no allocation in the loop)
         cpr = mj.get("encoder_counts_per_rev")
         s_q, s_w = float(mj.get("encoder_angle_noise_rad", 0.0)), float(mj.get("encoder_rate_noise_rad_s", 0.0))
@@ -166,6 +168,9 @@ class MujocoEngine:
                 u[0] = vr                 # -> (native actuation delay: applied actuation_delay_s later) actuate
                 u[1] = vl
                 step2(m, d)           # first physics step of the control period
+                if na:                # the force it applied (dcmotor: the current after the step, actearly)
+                    forces[k] = force
+                    k_force = k
                 if nrest:
                     step(m, d, nrest)  # the voltage is held (zero-order hold)
                 t = d.time
@@ -182,6 +187,10 @@ class MujocoEngine:
         if progress is not None:
             progress(1.0)
         mrows = k_done + 1
+        if na and k_force < k_done:  # the last row: the force the next step would apply (mj_forward steps nothing)
+            u[:] = volt[k_done]
+            mujoco.mj_forward(m, d)
+            forces[k_done] = force
         sens, volt = sens[:mrows], volt[:mrows]
         q2_true, q2dot_true = sens[:, a_q:a_q + 2].copy(), sens[:, a_q + 2:a_q + 4].copy()
         if noisy:
@@ -201,7 +210,8 @@ class MujocoEngine:
                 "settle_penetration_m": plant.settled.penetration_m,
                 "wheel_collision_radius_m": float(m.geom("wheel_right_collision").size[0]),
                 "rolling_radius_m": plant.rolling_radius_m, "compiled_loop": loop is not None,
-                **_slip_and_extras(setup, m, adr, sens, q2dot_true, yaw, volt, acts[:mrows] if na else None)}
+                **_slip_and_extras(setup, m, adr, sens, q2dot_true, yaw, volt, acts[:mrows] if na else None,
+                                   m.actuator_gear[:2, 0] * forces[:mrows] if na else None)}
         info["extras"] = run_extras(setup, law, q2, q2dot_true, volt,
                                     current_state=info["motor_current_a"] if na else None)
         info.update(recorded_extras(info["extras"]))
@@ -215,12 +225,13 @@ class MujocoEngine:
             voltage_fb=law.feedback_of(q2, q2dot, volt), completed=completed, info=info)
 
 
-def _slip_and_extras(setup, m, adr, sens, q2dot, yaw, volt, acts=None) -> dict:
+def _slip_and_extras(setup, m, adr, sens, q2dot, yaw, volt, acts=None, torque=None) -> dict:
     """Wheel slip [m/s], motor torques [N m], motor currents [A] and castor angle [rad] from the recorded sensors.
 
     ``volt`` are the commanded voltages; with an actuation delay the currents and torques are those of the voltage
-    the motors receive at the ticks (:func:`~wmr_mj.engines.run_extras.applied_voltage_v`). ``acts``: the dcmotor
-    current states at the ticks (see :func:`~wmr_mj.engines.plant_extras._plant_extras`).
+    the motors receive at the ticks (:func:`~wmr_mj.engines.run_extras.applied_voltage_v`). ``acts``, ``torque``:
+    the dcmotor current states at the ticks and the wheel torques MuJoCo applied in the step after each (see
+    :func:`~wmr_mj.engines.plant_extras._plant_extras`).
 
     Longitudinal slip of a wheel is its hub's forward speed minus ``r theta'`` (positive: the
     ground moves the wheel faster than it turns); lateral slip its hub's sideways speed. The hub
@@ -230,7 +241,7 @@ def _slip_and_extras(setup, m, adr, sens, q2dot, yaw, volt, acts=None) -> dict:
     if setup.stressed:
         if setup.actuation_delay_steps:
             volt = applied_voltage_v(volt, setup.feedforward_v[0], setup.actuation_delay_steps, setup.substeps)[0]
-        return _plant_extras(setup, m, adr, sens, q2dot, yaw, volt, acts)
+        return _plant_extras(setup, m, adr, sens, q2dot, yaw, volt, acts, torque)
     p = setup.params
     lv, av = adr["S_linvel"], adr["chassis_angvel"]
     vS = sens[:, lv:lv + 3]

@@ -11,13 +11,16 @@ import numpy as np
 __all__ = ["_plant_extras"]
 
 
-def _plant_extras(setup, m, adr, sens, q2dot, yaw, volt, acts=None) -> dict:
+def _plant_extras(setup, m, adr, sens, q2dot, yaw, volt, acts=None, torque=None) -> dict:
     """Wheel slip [m/s], motor torques [N m], motor currents [A] and castor angle [rad] (see the module doc).
 
     ``volt`` are the voltages the motors receive at the ticks [V] (with an actuation delay not the commanded ones).
     ``acts`` are the dcmotor activation states at the ticks (the scaled currents ``i' = (K_T/K_b) i`` of
     :mod:`wmr_mj.plant.motors`), or None for quasi-static motors: then ``i = (V - K_b N theta')/R_a``
-    for the tick's voltage, clamped like the actuator. The torque is ``N K_T i``.
+    for the tick's voltage, clamped like the actuator, and the torque ``N K_T i``, the torque MuJoCo applies in
+    the step after the tick. ``torque`` (with ``acts``) are the wheel torques [N m] MuJoCo applied in the step after
+    each tick (gear times ``actuator_force``): the dcmotor's force uses the current at the end of its step
+    (``actearly``), so ``N K_T i`` at the tick would lag it by a step.
     """
     pl = setup.plant
     b, d = pl.robot.b_m, setup.params.d_m
@@ -41,7 +44,7 @@ def _plant_extras(setup, m, adr, sens, q2dot, yaw, volt, acts=None) -> dict:
         imax = m.actuator_forcerange[:2, 1] / (KT if pl.motor_model == "dcmotor" else N * KT)
         current = np.clip(current, -imax, imax)
     out["motor_current_a"] = current
-    out["motor_torque_Nm"] = N * KT * current
+    out["motor_torque_Nm"] = N * KT * current if torque is None else np.asarray(torque, float)
     if "castor_swivel_pos" in adr:
         out["castor_swivel_rad"] = sens[:, adr["castor_swivel_pos"]].copy()
     return out

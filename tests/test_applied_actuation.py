@@ -107,7 +107,8 @@ def test_with_an_actuation_delay_both_engines_log_and_meter_the_applied_voltage(
     T = setup.control_period_s
     for ts in (a, mj):
         e = ts.info["extras"]
-        i0, i1, v0, v1 = e["motor_current_a"], e["motor_current_end_a"], e["voltage_applied_v"], e["voltage_applied_end_v"]
+        i0, i1 = e["motor_current_a"], e["motor_current_end_a"]
+        v0, v1 = e["voltage_applied_v"], e["voltage_applied_end_v"]
         assert np.array_equal(i1[:-1, 0], (v1[:-1, 0] - setup.plant.robot.N * setup.plant.K_b_Vs[0]
                                            * ts.info["q2dot_true"][1:, 0]) / setup.plant.R_a_ohm[0])
         energy = sum(T * 0.5 * float(v0[k] @ i0[k] + v1[k] @ i1[k]) for k in range(n - 1))

@@ -43,6 +43,10 @@ def _loop(sets, v0_at=None):
     return loop, m, d, n * nsub
 
 
+def test_the_loop_asks_mujoco_for_the_time_component_of_the_state():
+    assert compiled_linear._STATE_TIME == int(mujoco.mjtState.mjSTATE_TIME)
+
+
 def test_the_loops_time_is_mujocos_time_after_a_full_run():
     loop, m, d, steps = _loop([])
     assert steps == 100_000

@@ -4,13 +4,13 @@ For a law ``V_k = sat(v0_k + G_k (x_ref,k - x_k))`` (:class:`controllers.LinearL
 :class:`~wmr_mj.engines.mujoco_engine.MujocoEngine` runs in one numba function that calls the wheel's own
 libmujoco (``mj_step1``, ``mj_step2``, ``mj_step``, ``mj_getState``) through C function pointers, on the
 ``mjModel*``/``mjData*`` of the Python objects (``MjModel._address``, ``MjData._address``) and numpy views of
-``sensordata`` and ``ctrl``. Per tick, exactly as the Python loop: ``mj_step1``; copy ``sensordata``; the divergence check; the
-encoder model (floor to the count grid, noise drawn before the run); the law, in the same order of floating-point
-operations as :meth:`controllers.TrackingController.voltage` (so the run is bit-identical to the Python loop,
-tested); ``mj_step2`` and ``mj_step`` for the rest of the hold; the check that MuJoCo did not reset a diverged
-simulation: ``mjData.time``, copied by MuJoCo's ``mj_getState(m, d, state, mjSTATE_TIME)`` into a one-element
-buffer, must have grown over the hold (the Python loop's check on ``d.time``). The time the loop read last is kept
-(:attr:`LinearLoop.time_s`): it is MuJoCo's ``d.time`` itself, not a count of steps.
+``sensordata`` and ``ctrl``. Per tick, exactly as the Python loop: ``mj_step1``; copy ``sensordata``; the
+divergence check; the encoder model (floor to the count grid, noise drawn before the run); the law, in the same
+order of floating-point operations as :meth:`controllers.TrackingController.voltage` (so the run is bit-identical
+to the Python loop, tested); ``mj_step2`` and ``mj_step`` for the rest of the hold; the check that MuJoCo did not
+reset a diverged simulation: ``mjData.time``, copied by MuJoCo's ``mj_getState(m, d, state, mjSTATE_TIME)`` into
+a one-element buffer, must have grown over the hold (the Python loop's check on ``d.time``). The time the loop
+read last is kept (:attr:`LinearLoop.time_s`): it is MuJoCo's ``d.time`` itself, not a count of steps.
 
 The loop runs in chunks of ticks, so Ctrl-C (handled between chunks) and the progress bar still work. Function
 addresses and model pointers are arguments, not constants, so the machine code is cached on disk by numba

@@ -36,7 +36,8 @@ def motor_current_a(plant, voltage: np.ndarray, q2dot: np.ndarray) -> np.ndarray
     return (np.asarray(voltage, float) - plant.robot.N * Kb * np.asarray(q2dot, float)) / Ra
 
 
-def applied_voltage_v(voltage: np.ndarray, v_before, delay_steps: int, substeps: int) -> tuple[np.ndarray, np.ndarray]:
+def applied_voltage_v(voltage: np.ndarray, v_before, delay_steps: int,
+                      substeps: int) -> tuple[np.ndarray, np.ndarray]:
     """The voltage [V] the motors receive in the first and in the last physics step of each hold, with an actuation
     delay of ``delay_steps`` physics steps.
 

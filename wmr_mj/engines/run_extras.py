@@ -25,8 +25,8 @@ from controllers import TrackingController
 
 from wmr_mj.engines.controller_driver import EngineLaw
 
-__all__ = ["run_extras", "motor_current_a", "applied_voltage_v", "controller_identity", "controller_certificate", "controller_record",
-           "recorded_extras"]
+__all__ = ["run_extras", "motor_current_a", "applied_voltage_v", "controller_identity", "controller_certificate",
+           "controller_record", "recorded_extras"]
 
 
 def motor_current_a(plant, voltage: np.ndarray, q2dot: np.ndarray) -> np.ndarray:

@@ -77,18 +77,20 @@ def test_docstring_examples_run():
 # ------------------------------------------------------------------ API equals CLI
 def test_run_equals_the_cli_json_to_the_last_bit(tmp_path, capsys):
     """Both engines through the API and through ``wmr-mj run --json``: every metric equal (==), wall time aside."""
-    args = [f"--set=simulation.duration_s={SHORT['simulation.duration_s']}", f"--set=design.n_points={SHORT['design.n_points']}"]
+    args = [f"--set=simulation.duration_s={SHORT['simulation.duration_s']}", f"--set=design.n_points={SHORT['design.n_points']}",
+            "--set=simulation.initial_heading=given"]  # a start on the printed heading: a warning on both sides
     assert main(["run", "paper_circle", "--engine", "both", "--json", "--no-mcap", "--no-rrd",
                  "--out", str(tmp_path / "cli"), *args]) == 0
     cli = json.loads(capsys.readouterr().out)
-    api = _quiet(wm.run, wm.load_scenario("paper_circle", SHORT), engine="both").to_dict()
+    api = _quiet(wm.run, wm.load_scenario("paper_circle", {**SHORT, "simulation.initial_heading": "given"}),
+                 engine="both").to_dict()
     assert set(cli["metrics"]) == set(api["metrics"]) == {"analytic", "mujoco"}
     for engine in ("analytic", "mujoco"):
         a, c = dict(api["metrics"][engine]), dict(cli["metrics"][engine])
         a.pop("wall_time_s"), c.pop("wall_time_s")
         assert a == c, engine  # floats compared with ==: the JSON text round-trips doubles exactly
         assert len(a) == 10 + len(COMPARISON_KEYS)  # the paper's and ours, and the controller-comparison metrics
-    assert api["warnings"] == cli["warnings"] and any("given heading" in w for w in api["warnings"])
+    assert api["warnings"] == cli["warnings"] and any("starts on the printed heading" in w for w in api["warnings"])
     assert (api["scenario"], api["engine"]) == (cli["scenario"], cli["engine"])
 
 
@@ -160,7 +162,7 @@ def test_run_without_out_writes_nothing_prints_nothing_and_changes_nothing_globa
     before = _global_state()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        r = wm.run(short, engine="both")
+        r = wm.run(short.with_overrides(simulation={"initial_heading": "given"}), engine="both")  # warns: the start
     assert _global_state() == before
     assert list(tmp_path.iterdir()) == []
     out = capsys.readouterr()

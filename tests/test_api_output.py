@@ -143,9 +143,10 @@ def test_log_rate_above_the_control_rate_is_noted_and_the_effective_rate_recorde
 
 
 def test_json_carries_the_warnings(tmp_path, capsys):
-    """Under --json the heading warning (and a gamma below gamma_min) are in the JSON object, not lost."""
-    assert main(["run", *SHORT, "--set", "design.gamma=300", "--out", str(tmp_path / "o"), "--json", "--no-mcap",
-                 "--no-rrd"]) == 0
+    """Under --json the warnings (a start on the printed heading, a gamma below gamma_min) are in the JSON object,
+    not lost."""
+    assert main(["run", *SHORT, "--set", "design.gamma=300", "--set", "simulation.initial_heading=given", "--out",
+                 str(tmp_path / "o"), "--json", "--no-mcap", "--no-rrd"]) == 0
     cap = capsys.readouterr()
     js = json.loads(cap.out)
     assert cap.err == ""

@@ -49,8 +49,8 @@ class ConfigError(ValueError):
 
 
 class WmrWarning(UserWarning):
-    """Something a user should know about a run or a design that does not stop it (a printed heading that
-    disagrees with its path, a ``gamma`` below ``gamma_min``, a clamped log rate, an interrupted run).
+    """Something a user should know about a run or a design that does not stop it (a run started on a printed
+    heading that disagrees with its path, a ``gamma`` below ``gamma_min``, a clamped log rate, a diverged run).
 
     Filter them like any warning: ``warnings.simplefilter("ignore", wmr_mj.WmrWarning)``.
     """

@@ -3,6 +3,8 @@ paper's printed values beside ours."""
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import warnings
 from dataclasses import dataclass
 
@@ -60,11 +62,23 @@ class Design:
         Everything the design computed (nominal linear models, certificates per model variant).
     warnings : list of str
         What was also issued as :class:`~wmr_mj.WmrWarning` (e.g. ``gamma`` below ``gamma_min``).
+    given_heading : dict or None
+        With ``[reference] given_heading = "paper"``: the paper's printed heading against the path's at the
+        control ticks (``max_error_rad``, ``max_error_mod_pi_rad``, ``agrees``, ``agrees_mod_pi``, ``message``;
+        docs/paper-errata.md E9, E10), computed on first use; a run tracks the path's heading either way.
     """
 
     scenario: Scenario
     report: object
     warnings: tuple = ()
+
+    @functools.cached_property
+    def given_heading(self) -> dict | None:
+        """The check of the paper's printed heading (see the class docstring), or ``None``."""
+        from wmr_mj.design import given_heading_check
+
+        hc = given_heading_check(self.scenario)
+        return None if hc is None else dataclasses.asdict(hc)
 
     @property
     def K(self) -> np.ndarray:
@@ -97,12 +111,14 @@ class Design:
 
     @property
     def paper(self) -> dict:
-        return self.to_dict()["paper"]
+        from wmr_mj.output import jsonable
+
+        return jsonable(self._paper())
 
     def to_dict(self) -> dict:
         """The JSON object of ``wmr-mj design --json`` (plain lists and numbers): ``F``, ``Q0``, ``R``, ``W``,
         ``gamma``, ``gamma_min``, ``gamma_i_range``, ``K``, ``certificate`` (with ``by_model``), ``paper``,
-        ``warnings``."""
+        ``given_heading``, ``warnings``."""
         from wmr_mj.output import jsonable
 
         rep, sc = self.report, self.scenario
@@ -118,7 +134,13 @@ class Design:
             "certificate": {**_cert(rep.certificate),
                             "by_model": {k: _cert(c) for k, c in rep.certificates["ours"].items()}},
         }
-        p = sc.paper
+        out["paper"] = self._paper()
+        out["given_heading"] = self.given_heading
+        out["warnings"] = list(self.warnings)
+        return jsonable(out)
+
+    def _paper(self) -> dict:
+        rep, d, p = self.report, self.report.design, self.scenario.paper
         paper = {k: p[k] for k in ("W", "K", "gamma") if k in p}
         if "K" in p and np.any(np.abs(p["K"]) > 1e-9):
             Kp = p["K"]
@@ -131,9 +153,7 @@ class Design:
             paper["certificate"] = {k: _cert(c) for k, c in rep.certificates["paper"].items()}
             paper["Q0_reproducing_W"] = rep.Q0_reproducing_paper_W
             paper["gamma_i_range_by_model"] = {k: list(v) for k, v in rep.paper_gamma_i_by_model.items()}
-        out["paper"] = paper
-        out["warnings"] = list(self.warnings)
-        return jsonable(out)
+        return paper
 
     def __repr__(self) -> str:
         return (f"<Design {self.scenario.name}: gamma {self.gamma:.6g} ({self.gamma_source}), gamma_min "

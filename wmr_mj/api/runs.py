@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Iterable, Literal
 
@@ -129,7 +129,8 @@ class Run:
     def metrics_record(self) -> dict:
         """The content of ``metrics.json``: ``scenario``, ``engine``, ``metrics``, ``paper``, ``warnings``,
         ``plant`` (which plant ran: its parameters, ground and timing; see ``ClosedLoopSetup.plant_description``)
-        and ``controller`` (``kind``, ``params``, ``certificate``: which controller ran, with what)."""
+        and ``controller`` (``kind``, ``params``, ``certificate``: which controller ran, with what); with
+        ``[reference] given_heading = "paper"``, ``given_heading``: the printed heading against the path's."""
         rec = {"scenario": self.scenario.name, "engine": self.engine, "metrics": self._metrics_obj(),
                "paper": dict(self.paper), "warnings": list(self.warnings)}
         if self.setup is not None:
@@ -137,6 +138,8 @@ class Run:
 
             rec["plant"] = self.setup.plant_description()
             rec["controller"] = controller_record(self.setup)
+            if self.setup.heading_check is not None:  # [reference] given_heading = "paper": the printed heading
+                rec["given_heading"] = asdict(self.setup.heading_check)
         return rec
 
     def table(self) -> list[tuple]:
@@ -328,8 +331,8 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
     Warns
     -----
     WmrWarning
-        A printed heading that disagrees with the path, ``gamma`` below ``gamma_min``, a log rate above the
-        control rate, a diverged run.
+        A start on the printed heading (``simulation.initial_heading = "given"``) that disagrees with the path,
+        ``gamma`` below ``gamma_min``, a log rate above the control rate, a diverged run.
 
     Examples
     --------

@@ -143,6 +143,9 @@ def cmd_design(args) -> int:
             print(f"  {who:15s} on {model:17s}: max_eig = {c['max_eig']:+.5f}  "
                   f"{'certified' if c['certified'] else 'NOT certified'}  (n = {c['n_points']}, "
                   f"max Re eig(Acl) = {c['max_closed_loop_real']:+.4f})")
+    if js["given_heading"] is not None:
+        print(f"printed heading (reference.given_heading = 'paper'; docs/paper-errata.md): "
+              f"{js['given_heading']['message']}")
     if "lmi" in js:
         _print_lmi(js["lmi"])
     return 0
@@ -258,7 +261,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--no-mcap", action="store_true", help="do not write DIR/run.mcap")
     p.add_argument("--no-rrd", action="store_true", help="do not write DIR/run.rrd")
-    p.add_argument("--no-figures", action="store_true", help="do not draw DIR/figures/*.png (matplotlib)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--figures", action="store_true", help="draw DIR/figures/*.png (default: when matplotlib is "
+                   "installed); without matplotlib an error")
+    g.add_argument("--no-figures", action="store_true", help="do not draw DIR/figures/*.png")
     p.add_argument("--log-rate-hz", type=float, default=None, help="recording rate (default from the scenario, 100 Hz)")
     p.add_argument("--controllers", metavar="A,B,...", default=None, help="run with each controller kind; their "
                    "robots side by side in DIR/run.rrd, each one's run in DIR/<kind>/")

@@ -17,8 +17,9 @@ def cmd_run(args) -> int:
     from wmr_mj.output import OutputFolder, default_run_dir, progress_enabled
 
     sc = _load(args)
+    figures = _figures(args)
     if args.controllers is not None:
-        return _run_controllers(args, sc)
+        return _run_controllers(args, sc, figures)
     if args.out:
         folder = OutputFolder(args.out, "replace" if args.force else "error", key="--out")
     else:  # a fresh folder of its own, even for two runs started in the same second
@@ -28,7 +29,7 @@ def cmd_run(args) -> int:
     with _warnings_shown(args.json) as caught:
         try:
             r = run(sc, args.engine, out=folder, record=record, log_rate_hz=args.log_rate_hz,
-                    progress=progress_enabled(args), figures=not args.no_figures)
+                    progress=progress_enabled(args), figures=figures)
         except Interrupted as e:
             r, interrupted = e.run, True
         except ConfigError as e:
@@ -47,7 +48,22 @@ def cmd_run(args) -> int:
     return EXIT_DIVERGED if r.diverged else 0
 
 
-def _run_controllers(args, sc) -> int:
+def _figures(args) -> bool:
+    """Whether the run draws its figures: ``--no-figures`` never; ``--figures`` always (without matplotlib a
+    one-line error before the run); by default when matplotlib is installed (the ``plots`` extra), silently
+    without them otherwise."""
+    if args.no_figures:
+        return False
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        if args.figures:
+            raise ConfigError("--figures: needs matplotlib, which is not installed: pip install 'wmr-mj[plots]'") from None
+        return False
+    return True
+
+
+def _run_controllers(args, sc, figures: bool) -> int:
     """``run --controllers a,b[,c]``: each controller's run of the scenario, their robots side by side in DIR/run.rrd."""
     from wmr_mj.api.controller_runs import run_controllers
     from wmr_mj.api.runs import Interrupted
@@ -59,7 +75,7 @@ def _run_controllers(args, sc) -> int:
     with _warnings_shown(args.json):  # a diverged run: warning lines on stderr (and in the JSON's warnings)
         try:
             r = run_controllers(sc, args.controllers, args.engine, out=folder, record=record,
-                                log_rate_hz=args.log_rate_hz, progress=progress_enabled(args), figures=not args.no_figures)
+                                log_rate_hz=args.log_rate_hz, progress=progress_enabled(args), figures=figures)
         except Interrupted as e:
             r = e.run
         except ConfigError as e:

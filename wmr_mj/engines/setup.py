@@ -8,7 +8,6 @@ a plant and call the controller through :func:`wmr_mj.engines.controller_driver.
 
 from __future__ import annotations
 
-import math
 import warnings
 import dataclasses
 from dataclasses import dataclass, field
@@ -17,14 +16,14 @@ import numpy as np
 
 from controllers import Controller, ControllerContext, TrackingController, linearised_feedforward
 
-from wmr_mj.design import DesignReport, build_reference, design_for
+from wmr_mj.design import DesignReport, build_reference, control_ticks, design_for, given_heading_check
 from wmr_mj.engines.controller_factory import build_context, kind_label, make_controller
 from wmr_mj.engines.memory import release_freed_memory
 from wmr_mj.model.kinematics import wrap_angle
 from wmr_mj.model.params import RobotParams
 from wmr_mj.model.plant_params import PlantParams
 from wmr_mj.model.reduced_model import ReducedModel
-from wmr_mj.model.references import HeadingCheck, Reference, ReferenceSamples, check_given_heading
+from wmr_mj.model.references import HeadingCheck, Reference, ReferenceSamples
 from wmr_mj.scenario import Scenario
 from wmr_mj.scenario.terrain_section import gravity_vector
 
@@ -52,6 +51,8 @@ class ClosedLoopSetup:
     initial_pose : (3,) COM pose at t = 0 ``(x_c, y_c, phi)`` [m, m, rad]
     initial_q2, initial_q2dot : (2,) wheel angles [rad] and rates [rad/s] at t = 0
     heading_check : HeadingCheck or None
+        The paper's printed heading against the path (``[reference] given_heading = "paper"``); a warning only
+        when the run starts on the printed heading (``simulation.initial_heading = "given"``).
     warnings : list of str
     context : controllers.ControllerContext or None
         What the controller was built from.
@@ -184,16 +185,15 @@ def build_closed_loop(scenario: Scenario, emit_warnings: bool = True, kind: str 
     """Precompute the reference, the design and the controller of ``scenario`` (``kind``: another controller
     than ``[controller] kind``, e.g. for the league, or a controller class)."""
     sim = scenario.simulation
-    Tc, T = sim["control_period_s"], sim["duration_s"]
-    n = int(math.floor(T / Tc + 1e-9))
+    Tc = sim["control_period_s"]
     reference = build_reference(scenario)
-    ticks = reference.sample(np.arange(n + 1) * Tc)
+    ticks = reference.sample(control_ticks(scenario))
     msgs = []
-    hc = None
-    if scenario.reference["given_heading"] == "paper":
-        hc = check_given_heading(reference.shape, ticks)
-        if hc is not None and not hc.agrees:
-            msgs.append(f"reference: {hc.message}")
+    hc = given_heading_check(scenario, reference, ticks)
+    if hc is not None and not hc.agrees and sim.get("initial_heading") == "given":
+        # a run started on the printed heading (asked for): say how far it is from the path's
+        msgs.append(f"reference: the run starts on the printed heading (simulation.initial_heading = 'given'); "
+                    f"{hc.message}")
     report = design_for(scenario, reference)
     model = ReducedModel(scenario.robot, scenario.model_variant)
     ticks, v_ff = _in_one_block(ticks, feedforward_voltages(model, scenario.controller["feedforward"], ticks))

@@ -71,7 +71,8 @@ _Period = open_low(0.0, 1e6)
 
 class _ReferenceCommon(Section):
     given_heading: Literal["paper", "none"] = Field("none", description="check the paper's printed heading against the "
-                                                    "path and warn when it disagrees")
+                                                    "path ('wmr-mj design' reports it; a run warns only when it "
+                                                    "starts on it, simulation.initial_heading = 'given')")
     warmup_s: open_low(0.0, 1e4) = Field(10.0, description="the heading is integrated from this long before t = 0 [s]")
 
 

@@ -128,7 +128,7 @@ def test_bad_overrides_raise_config_error_naming_the_key_as_set_does(overrides, 
 
 def test_bad_arguments_raise_config_error_naming_the_argument(short, tmp_path):
     cases = [
-        (lambda: wm.load_scenario(tmp_path / "missing.toml"), "SCENARIO"),
+        (lambda: wm.load_scenario(tmp_path / "missing.toml"), "scenario"),
         (lambda: wm.load_scenario("paper_circle", {"simulation..x": 1}), "overrides"),
         (lambda: wm.run(short, engine="warp"), "engine"),
         (lambda: wm.run(short, record=True), "record"),
@@ -136,8 +136,8 @@ def test_bad_arguments_raise_config_error_naming_the_argument(short, tmp_path):
         (lambda: wm.run(short, out=tmp_path / "o", record=True, log_rate_hz=-5), "log_rate_hz"),
         (lambda: wm.run(short, out=REPO / "README.md"), "out"),
         (lambda: wm.run(42), "scenario"),
-        (lambda: wm.read_recording(tmp_path / "missing.mcap"), "FILE"),
-        (lambda: wm.read_recording(REPO / "README.md"), "FILE"),
+        (lambda: wm.read_recording(tmp_path / "missing.mcap"), "path"),
+        (lambda: wm.read_recording(REPO / "README.md"), "path"),
     ]
     for fn, key in cases:
         with pytest.raises(wm.ConfigError) as e:

@@ -110,7 +110,7 @@ def test_table_has_a_column_per_controller_and_engine(tmp_path, capsys):
     ("sqs,nope", "--controllers: must be one of 'sqs'"),
     ("sqs,sqs", "--controllers: 'sqs' is given twice"),
     (",", "--controllers: give at least one controller kind"),
-    ("sqs,file:missing.py:Ctrl", "controller.kind: 'file:missing.py:Ctrl': no file"),
+    ("sqs,file:missing.py:Ctrl", "missing.py:Ctrl': no file "),  # relative to the working directory
     ("sqs,os.path:NoSuchClass", "controller.kind: 'os.path:NoSuchClass': module os.path has no NoSuchClass"),
 ])
 def test_bad_controllers_are_one_line_errors_with_exit_2_and_no_folder(tmp_path, capsys, kinds, needle):

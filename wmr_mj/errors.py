@@ -19,8 +19,9 @@ class ConfigError(ValueError):
         The one-line message; when ``key`` is not given it is read from the message, the text before
         the first ``": "``.
     key : str, optional
-        The scenario key (dot path, e.g. ``"simulation.duration_s"``) or argument (``"--log-rate-hz"``,
-        ``"SCENARIO"``) that is wrong. When given and the message does not start with it, the message
+        The scenario key (dot path, e.g. ``"simulation.duration_s"``) or argument that is wrong: the API's
+        argument (``"scenario"``, ``"log_rate_hz"``) from the API, the command line's (``"SCENARIO"``,
+        ``"--log-rate-hz"``) from the CLI. When given and the message does not start with it, the message
         is prefixed with ``"<key>: "``.
 
     Attributes

@@ -7,10 +7,11 @@ package they are the package data ``wmr_mj.scenarios`` and ``wmr_mj.mjcf``.
 
 from __future__ import annotations
 
+import difflib
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["shipped_dir"]
+__all__ = ["shipped_dir", "shipped_names", "not_shipped"]
 
 _TREE = Path(__file__).resolve().parent.parent
 
@@ -23,3 +24,22 @@ def shipped_dir(name: str) -> Path:
     if (_TREE / "pyproject.toml").is_file() and tree.is_dir():
         return tree
     return Path(str(resources.files(f"wmr_mj.{name}")))
+
+
+def shipped_names(folder: str = "scenarios") -> list[str]:
+    """The names of the shipped ``.toml`` files of ``folder`` (``"scenarios"`` or ``"scenarios/campaigns"``), sorted."""
+    top, _, sub = folder.partition("/")
+    d = shipped_dir(top) / sub if sub else shipped_dir(top)
+    return sorted(p.stem for p in d.glob("*.toml"))
+
+
+def not_shipped(given: str, what: str, folder: str = "scenarios") -> str:
+    """The message for ``given``, neither a file nor a shipped ``what`` (``"scenario"``, ``"campaign"``): "file not
+    found" for a path (a name with a suffix or a folder), else that it is neither; then the nearest shipped name
+    (:func:`difflib.get_close_matches`) when one is close, and the shipped names."""
+    names = shipped_names(folder)
+    p = Path(given)
+    head = f"file not found: {given}" if p.suffix or p.name != given else f"{given!r} is neither a file nor a shipped {what}"
+    near = difflib.get_close_matches(p.stem, names, n=1)
+    hint = f"; did you mean {near[0]!r}?" if near else ""
+    return f"{head}{hint} (shipped {what}s: {', '.join(names)})"

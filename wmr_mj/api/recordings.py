@@ -26,7 +26,7 @@ __all__ = ["Recording", "read_recording", "regular_file"]
 _TOPICS = ("wmr/pose", "wmr/reference_pose", "wmr/tracking_error", "wmr/wheels", "wmr/voltage", "wmr/engine_info")
 
 
-def regular_file(path: str | Path, key: str = "FILE", what: str = "file") -> Path:
+def regular_file(path: str | Path, key: str = "path", what: str = "file") -> Path:
     """``path`` as a :class:`Path` if it is a regular file (or a link to one), else :class:`ConfigError`
     naming ``key``: a FIFO, device or socket would block or never end when read."""
     p = Path(path)
@@ -170,16 +170,16 @@ def read_recording(path: str | Path) -> Recording:
     Raises
     ------
     ConfigError
-        The file is missing, not a regular file, or not a readable MCAP recording (``error.key`` is ``"FILE"``).
+        The file is missing, not a regular file, or not a readable MCAP recording (``error.key`` is ``"path"``).
     """
     from wmr_mj.recording.reader import read_recording as read_summary
 
-    p = regular_file(path, "FILE", "an .mcap file")
+    p = regular_file(path, "path", "an .mcap file")
     summary = read_summary(p)
     try:
         cols = _decode(p)
     except (KeyError, TypeError, ValueError) as e:
-        raise ConfigError(f"{p} is not a wmr-mj recording: {type(e).__name__}: {e}", key="FILE") from None
+        raise ConfigError(f"{p} is not a wmr-mj recording: {type(e).__name__}: {e}", key="path") from None
     rec = Recording(path=p, metrics=summary.metrics, metrics_all_ticks=summary.metrics_all_ticks,
                     metadata=summary.metadata, complete=summary.complete, channels=summary.channels)
     rate = summary.metadata.get("wmr_mj.run", {}).get("log_rate_hz")

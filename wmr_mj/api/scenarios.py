@@ -73,7 +73,8 @@ def load_scenario(name_or_path: str | Path | None = None, overrides: Mapping[str
     ------
     ConfigError
         A missing file, invalid TOML, an unknown key or a bad value; ``error.key`` names it
-        (``"SCENARIO"`` for the file itself, else the dot path such as ``"simulation.duration_s"``).
+        (``"scenario"`` for the file itself, whose message lists the shipped names and the nearest one; else the
+        dot path such as ``"simulation.duration_s"``).
 
     Examples
     --------

@@ -158,7 +158,7 @@ def _campaign(campaign):
         try:
             return load_campaign(campaign)
         except ConfigError as e:
-            raise (e.relabelled("campaign") if e.key in ("", "CAMPAIGN") else e) from None
+            raise (e.relabelled("campaign") if e.key == "" else e) from None
     raise ConfigError(f"must be a campaign's name, a path or a loaded Campaign, got {type(campaign).__name__}",
                       key="campaign")
 

@@ -47,7 +47,7 @@ from wmr_mj.engines.metrics import METRIC_KEYS
 from wmr_mj.errors import ConfigError
 from wmr_mj.scenario import Scenario
 from wmr_mj.scenario.loading import deep_merge, load_scenario, packaged_scenario, validate
-from wmr_mj.shipped import shipped_dir
+from wmr_mj.shipped import not_shipped, shipped_dir
 
 __all__ = ["Campaign", "load_campaign", "campaign_from_text", "METRICS", "MAX_SAMPLES", "packaged_campaign"]
 
@@ -163,22 +163,22 @@ def _read(path: Path) -> tuple[str, dict]:
     try:
         st = path.stat()
     except FileNotFoundError:
-        raise ConfigError(f"CAMPAIGN: file not found: {path}") from None
+        raise ConfigError(not_shipped(str(path), "campaign", "scenarios/campaigns"), key="campaign") from None
     except OSError as e:
-        raise ConfigError(f"CAMPAIGN: cannot read {path}: {e.strerror or e}") from None
+        raise ConfigError(f"cannot read {path}: {e.strerror or e}", key="campaign") from None
     if stat.S_ISDIR(st.st_mode):
         if (path / "campaign.toml").is_file():
             return _read(path / "campaign.toml")
-        raise ConfigError(f"CAMPAIGN: {path} is a directory without campaign.toml, expected a .toml file")
+        raise ConfigError(f"{path} is a directory without campaign.toml, expected a .toml file", key="campaign")
     if not stat.S_ISREG(st.st_mode):
-        raise ConfigError(f"CAMPAIGN: {path} is not a regular file, expected a .toml file")
+        raise ConfigError(f"{path} is not a regular file, expected a .toml file", key="campaign")
     try:
         text = path.read_text(encoding="utf-8")
         return text, tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"CAMPAIGN: {path} is not valid TOML: {e}") from None
+        raise ConfigError(f"{path} is not valid TOML: {e}", key="campaign") from None
     except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"CAMPAIGN: cannot read {path}: {e}") from None
+        raise ConfigError(f"cannot read {path}: {e}", key="campaign") from None
 
 
 def _resolve_base(base, where: Path | None) -> Path:
@@ -243,7 +243,7 @@ def _campaign_section(table, name_default: str) -> dict:
 def campaign_from_text(text: str, data: dict, path: Path | None) -> Campaign:
     """Validate the TOML data ``data`` of a campaign file (``path``: where it lies, for relative bases)."""
     if not isinstance(data, dict):
-        raise ConfigError("CAMPAIGN: must be a TOML table")
+        raise ConfigError("must be a TOML table", key="campaign")
     unknown = sorted(set(data) - set(_TOP))
     if unknown:
         raise ConfigError(f"{unknown[0]}: unknown key at the top level of a campaign; allowed: base, set, campaign, "

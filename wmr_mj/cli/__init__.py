@@ -53,6 +53,8 @@ def _add_set(p) -> None:
 
 #: API argument -> the command line's name for it (in error messages).
 _CLI_KEYS = {"log_rate_hz": "--log-rate-hz", "engine": "--engine", "out": "--out", "record": "--no-mcap/--no-rrd"}
+#: Keys of errors of any command named as the command line names them (the loaders' ``scenario`` is ``SCENARIO``).
+_CLI_LABELS = {"scenario": "SCENARIO", "campaign": "CAMPAIGN"}
 
 
 @contextmanager
@@ -178,14 +180,18 @@ def cmd_inspect(args) -> int:
     from wmr_mj.api.recordings import regular_file
 
     regular_file(args.file, "FILE", "an .mcap file")
-    if not getattr(args, "against", None):
-        from wmr_mj.recording.inspect import cmd_inspect as impl
+    if getattr(args, "against", None):
+        regular_file(args.against, "--against", "an .mcap file")
+    try:
+        if not getattr(args, "against", None):
+            from wmr_mj.recording.inspect import cmd_inspect as impl
 
-        return impl(args)
-    from wmr_mj.recording.compare_recordings import cmd_inspect_against
+            return impl(args)
+        from wmr_mj.recording.compare_recordings import cmd_inspect_against
 
-    regular_file(args.against, "--against", "an .mcap file")
-    return cmd_inspect_against(args)
+        return cmd_inspect_against(args)
+    except ConfigError as e:  # the reader names its argument, path: on the command line it is FILE
+        raise e.relabelled("FILE") if e.key == "path" else e
 
 
 # ------------------------------------------------------------------ other commands (their own modules)
@@ -341,6 +347,7 @@ def main(argv: list[str] | None = None) -> int:
             rc = int(args.func(args) or 0)
             return 128 + int(stop["signum"]) if rc == EXIT_INTERRUPTED else rc
         except ConfigError as e:
+            e = e.relabelled(_CLI_LABELS[e.key]) if e.key in _CLI_LABELS else e
             print(f"wmr-mj: error: {e}", file=sys.stderr)
             return EXIT_BAD_INPUT
         except (np.linalg.LinAlgError, OverflowError, FloatingPointError, MemoryError) as e:

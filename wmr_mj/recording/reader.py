@@ -104,16 +104,16 @@ def read_recording(path: str | Path) -> Recording:
     Raises
     ------
     ConfigError
-        The file is missing, a folder, or not a readable MCAP file (one line).
+        The file is missing, a folder, or not a readable MCAP file (one line; ``error.key`` is ``"path"``).
     """
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
 
     p = Path(path)
     if not p.exists():
-        raise ConfigError(f"FILE: file not found: {p}")
+        raise ConfigError(f"file not found: {p}", key="path")
     if p.is_dir():
-        raise ConfigError(f"FILE: {p} is a directory, expected a .mcap file")
+        raise ConfigError(f"{p} is a directory, expected a .mcap file", key="path")
     rec = Recording(path=p)
     cols: dict[str, dict[str, list]] = defaultdict(lambda: defaultdict(list))
     try:
@@ -170,9 +170,9 @@ def read_recording(path: str | Path) -> Recording:
         raise
     except (McapError, OSError, ValueError, KeyError, TypeError, EOFError, IndexError) as e:
         msg = str(e).splitlines()[0] if str(e) else type(e).__name__
-        raise ConfigError(f"FILE: {p} is not a readable MCAP recording: {msg}") from None
+        raise ConfigError(f"{p} is not a readable MCAP recording: {msg}", key="path") from None
     except Exception as e:  # noqa: BLE001 - the reader raises struct.error and others on a corrupt file
-        raise ConfigError(f"FILE: {p} is not a readable MCAP recording: {type(e).__name__}: {e}") from None
+        raise ConfigError(f"{p} is not a readable MCAP recording: {type(e).__name__}: {e}", key="path") from None
     for engine, c in cols.items():
         s = {k: np.asarray(v, float) for k, v in c.items()}
         rec.series[engine] = s

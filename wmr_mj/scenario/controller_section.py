@@ -2,7 +2,8 @@
 
 ``kind`` is a shipped controller (``"sqs"``, the default and the paper's; ``"sqs_pose"``, ``"lqr"``,
 ``"kanayama"``, ``"pid_wheels"``), ``"module.path:ClassName"`` (an importable class) or
-``"file:path/to/controller.py:ClassName"`` (a file, relative to the scenario file). The parameters of a
+``"file:path/to/controller.py:ClassName"`` (a file, relative to the scenario file; given by an override,
+``--set`` or from Python, relative to the working directory: :func:`absolute_file_kind`). The parameters of a
 shipped controller are the keys of its subtable, ``[controller.<kind>]``; a user's controller gets the
 table ``[controller.params]`` as keyword arguments. Subtables of kinds other than the chosen one may be
 given (the league runs every controller with its own). Defaults are the controllers' own
@@ -11,7 +12,9 @@ given (the league runs every controller with its own). Defaults are the controll
 
 from __future__ import annotations
 
+import os
 import re
+from pathlib import Path
 from typing import Any
 
 from pydantic import Field, field_validator
@@ -20,11 +23,22 @@ from controllers.shipped import SHIPPED, SHIPPED_DEFAULTS
 
 from wmr_mj.scenario.types import Bool, Section, Text, interval, open_low
 
-__all__ = ["ControllerChoice", "SHIPPED_KINDS", "PARAM_SECTIONS", "kind_form"]
+__all__ = ["ControllerChoice", "SHIPPED_KINDS", "PARAM_SECTIONS", "kind_form", "absolute_file_kind"]
 
 SHIPPED_KINDS = tuple(SHIPPED)
 _MODULE_KIND = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
 _FILE_KIND = re.compile(r"^file:.+\.py:[A-Za-z_]\w*$")
+
+
+def absolute_file_kind(kind, base: Path):
+    """``kind`` with the path of a ``"file:path.py:ClassName"`` kind joined to ``base`` when it is relative (a kind
+    given on the command line or from Python is relative to the working directory, one in a scenario file to that
+    file's folder); any other kind, or value, as it is."""
+    if not isinstance(kind, str) or not _FILE_KIND.match(kind):
+        return kind
+    path_text, cls_name = kind[len("file:"):].rsplit(":", 1)
+    path = Path(path_text).expanduser()
+    return kind if path.is_absolute() else f"file:{os.path.normpath(base / path)}:{cls_name}"
 
 
 def kind_form(kind: str) -> str:

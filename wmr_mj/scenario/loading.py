@@ -21,15 +21,18 @@ from wmr_mj.model.params import RobotParams
 from wmr_mj.model.plant_params import PlantParams
 from wmr_mj.scenario.consistency import check_consistency
 from wmr_mj.scenario.controller_checks import check_controller_and_sensors
+from wmr_mj.scenario.controller_section import absolute_file_kind
 from wmr_mj.scenario.messages import config_error
 from wmr_mj.scenario.plant_section import plant_params
 from wmr_mj.scenario.sections import SECTION_MODELS, SHAPE_MODELS, ScenarioFile
-from wmr_mj.shipped import shipped_dir
+from wmr_mj.shipped import not_shipped, shipped_dir
 
 __all__ = ["Scenario", "load_scenario", "packaged_scenario", "validate", "deep_merge", "DEFAULT_SCENARIO",
            "SECTIONS"]
 
 DEFAULT_SCENARIO = "paper_circle"
+#: The key of errors about the scenario file itself (the API's argument).
+_KEY = "scenario"
 #: Every section of a scenario file and its keys (``""``: the top level).
 SECTIONS: dict[str, tuple[str, ...]] = {
     "": tuple(k for k in ScenarioFile.model_fields if k not in SECTION_MODELS and k != "reference"),
@@ -97,8 +100,12 @@ class Scenario:
 
     def with_overrides(self, **sections: dict) -> "Scenario":
         """A copy with some keys of some sections replaced, on top of every override this scenario
-        already carries, merged table by table (validated like the file)."""
+        already carries, merged table by table (validated like the file). A relative
+        ``controller.kind = "file:path.py:ClassName"`` given here is relative to the working directory."""
         raw = copy.deepcopy(self.raw)
+        ctl = sections.get("controller")
+        if isinstance(ctl, dict) and "kind" in ctl:
+            sections = {**sections, "controller": {**ctl, "kind": absolute_file_kind(ctl["kind"], Path.cwd())}}
         deep_merge(raw, sections)
         return validate(raw, self.path, self.text)
 
@@ -175,25 +182,27 @@ def _resolve(path: str | Path | None) -> Path:
 def load_scenario(path: str | Path | None = None) -> Scenario:
     """Read and validate a scenario file; ``None`` gives the packaged default (paper circle).
 
-    A bare name such as ``paper_ellipse`` that is not a file is looked up among the packaged scenarios.
-    A FIFO, device or other non-regular file is refused (reading it could block forever).
+    A bare name such as ``paper_ellipse`` that is not a file is looked up among the packaged scenarios; a
+    name that is neither is an error listing the shipped names (and the nearest one). A FIFO, device or
+    other non-regular file is refused (reading it could block forever). Errors about the file itself have
+    the key ``"scenario"`` (the command line calls it ``SCENARIO``).
     """
     p = _resolve(path)
     try:
         st = p.stat()
     except FileNotFoundError:
-        raise ConfigError(f"SCENARIO: file not found: {p}") from None
+        raise ConfigError(not_shipped(str(path), "scenario"), key=_KEY) from None
     except OSError as e:
-        raise ConfigError(f"SCENARIO: cannot read {p}: {e.strerror or e}") from None
+        raise ConfigError(f"cannot read {p}: {e.strerror or e}", key=_KEY) from None
     if stat.S_ISDIR(st.st_mode):
-        raise ConfigError(f"SCENARIO: {p} is a directory, expected a .toml file")
+        raise ConfigError(f"{p} is a directory, expected a .toml file", key=_KEY)
     if not stat.S_ISREG(st.st_mode):
-        raise ConfigError(f"SCENARIO: {p} is not a regular file (a FIFO, socket or device?), expected a .toml file")
+        raise ConfigError(f"{p} is not a regular file (a FIFO, socket or device?), expected a .toml file", key=_KEY)
     try:
         text = p.read_text(encoding="utf-8")
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"SCENARIO: {p} is not valid TOML: {e}") from None
+        raise ConfigError(f"{p} is not valid TOML: {e}", key=_KEY) from None
     except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"SCENARIO: cannot read {p}: {e}") from None
+        raise ConfigError(f"cannot read {p}: {e}", key=_KEY) from None
     return validate(raw, p, text)

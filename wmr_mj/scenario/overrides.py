@@ -2,9 +2,12 @@
 
 ``VALUE`` is read as a TOML value (``1e-3``, ``"computed"``, ``[0.02, 1.0]``, ``true``); a bare word
 (letters, digits, ``_``, ``-``, starting with a letter) is taken as a string, so
-``--set design.gamma=computed`` works. Anything else that is not valid TOML (``1e``, ``[1, 2``,
-``two words``) is an error, never silently a string. The result is validated exactly like a scenario
-file, so a bad override gives the same one-line error.
+``--set design.gamma=computed`` works, and so does a controller kind
+(``--set controller.kind=file:my_controller.py:MyController``, ``--set controller.kind=pkg.mod:Class``).
+Anything else that is not valid TOML (``1e``, ``[1, 2``, ``two words``) is an error, never silently a string. The result is validated exactly like a scenario
+file, so a bad override gives the same one-line error. A relative ``file:path.py:ClassName`` controller kind
+given by ``--set controller.kind=...`` is relative to the working directory (one in the scenario file stays
+relative to that file).
 """
 
 from __future__ import annotations
@@ -12,14 +15,24 @@ from __future__ import annotations
 import copy
 import re
 import tomllib
+from pathlib import Path
 from typing import Iterable
 
 from wmr_mj.errors import ConfigError
+from wmr_mj.scenario.controller_section import absolute_file_kind, kind_form
 from wmr_mj.scenario.loading import Scenario, load_scenario, validate
 
 __all__ = ["parse_assignment", "apply_overrides", "scenario_from_args"]
 
 _BARE_WORD = re.compile(r"[A-Za-z][A-Za-z0-9_-]*")
+
+
+def _is_kind(text: str) -> bool:
+    try:
+        kind_form(text)
+    except ValueError:
+        return False
+    return True
 
 
 def parse_assignment(text: str) -> tuple[list[str], object]:
@@ -34,6 +47,8 @@ def parse_assignment(text: str) -> tuple[list[str], object]:
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
+        if parts == ["controller", "kind"] and _is_kind(raw):  # --set controller.kind=file:my.py:MyController
+            return parts, raw
         if not _BARE_WORD.fullmatch(raw):
             raise ConfigError(f"--set {path.strip()}: {raw!r} is not a TOML value (a number like 1e-3, a string like "
                               f"\"text\" or a bare word, a list like [1, 2], true or false)") from None
@@ -58,10 +73,17 @@ def apply_overrides(scenario: Scenario, assignments: Iterable[str]) -> Scenario:
     raw = copy.deepcopy(scenario.raw)
     for a in assignments:
         parts, value = parse_assignment(a)
+        if parts == ["controller", "kind"]:  # a file on the command line is relative to the working directory
+            value = absolute_file_kind(value, Path.cwd())
         _merge(raw, parts, value, a)
     return validate(raw, scenario.path, scenario.text)
 
 
 def scenario_from_args(args) -> Scenario:
-    """The scenario of a command line: ``args.scenario`` (path, packaged name or ``None``) with ``args.set``."""
-    return apply_overrides(load_scenario(args.scenario), getattr(args, "set", None))
+    """The scenario of a command line: ``args.scenario`` (path, packaged name or ``None``) with ``args.set``; an
+    error about the file names it ``SCENARIO``, as the command line does."""
+    try:
+        sc = load_scenario(args.scenario)
+    except ConfigError as e:
+        raise e.relabelled("SCENARIO") if e.key == "scenario" else e
+    return apply_overrides(sc, getattr(args, "set", None))

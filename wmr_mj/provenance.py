@@ -11,7 +11,7 @@ import sys
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["package_versions", "git_revision", "PACKAGES"]
+__all__ = ["package_versions", "git_revision", "version_text", "PACKAGES"]
 
 #: Distributions whose versions are recorded (those absent are recorded as ``"not installed"``).
 PACKAGES = ("wmr-mj", "numpy", "scipy", "mujoco", "rerun-sdk", "foxglove-sdk", "mcap")
@@ -65,3 +65,17 @@ def git_revision(path: Path | None = None) -> dict[str, str]:
     except (OSError, subprocess.SubprocessError):
         pass
     return out
+
+
+def version_text() -> str:
+    """What ``wmr-mj --version`` prints: the wmr-mj version, the git revision when the package is a source
+    tree's (a clone: ``pyproject.toml`` beside ``wmr_mj/``), the MuJoCo and Python versions; one per line."""
+    v = package_versions(("wmr-mj", "mujoco"))
+    tree = Path(__file__).resolve().parent.parent
+    lines = [f"wmr-mj {v['wmr-mj']}"]
+    if (tree / "pyproject.toml").is_file():
+        g = git_revision(tree)
+        if g["revision"] != "unknown":
+            lines.append(f"git {g['revision']}" + (" (with uncommitted changes)" if g["dirty"] == "true" else ""))
+    lines += [f"mujoco {v['mujoco']}", f"python {v['python']}"]
+    return "\n".join(lines)

@@ -33,7 +33,8 @@ def add_parsers(sub, func) -> None:
     p.add_argument("--web", action="store_true", help="serve Rerun's web viewer on localhost and print the URL")
     p.add_argument("--port", type=int, default=9090, help="web viewer port (--web; default 9090)")
     p.add_argument("--grpc-port", type=int, default=9876, help="port of the recording stream (--web; default 9876)")
-    p.add_argument("--json", action="store_true", help="print one JSON object (the URL with --web)")
+    p.add_argument("--json", action="store_true", help="print one JSON object: with --web {\"url\", \"rrd\", "
+                   "\"port\", \"grpc_port\"} once serving, else {\"rrd\", \"viewer\", \"exit_code\"} when the viewer closes")
     p.set_defaults(func=func, campaign_command="view")
 
 

@@ -1,16 +1,20 @@
 """``wmr-mj view PATH [--web]``: open a run's ``run.rrd`` or a campaign's ``campaign.rrd`` in the Rerun viewer.
 
-Without ``--web`` the native viewer of the installed rerun-sdk opens the file. With ``--web`` (a
+Without ``--web`` the native viewer of the installed rerun-sdk opens the file (its recording server on
+127.0.0.1 only); on a machine without a display (no ``DISPLAY``, ``WAYLAND_DISPLAY`` or ``WAYLAND_SOCKET``)
+the command says to use ``--web`` instead (exit code 2), and a viewer that fails is one line (exit 1). With ``--web`` (a
 headless machine, e.g. a cluster node) the rerun-sdk's own server loads the recording and serves
 Rerun's web viewer on ``localhost`` (HTTP on ``--port``, the recording over gRPC on ``--grpc-port``);
 the command prints the URL to open, and the ``ssh -L`` forwarding of both ports for a remote machine,
-and serves until Ctrl-C. ``--json`` prints ``{"url", "rrd", "port", "grpc_port"}`` once serving.
+and serves until Ctrl-C. ``--json`` prints ``{"url", "rrd", "port", "grpc_port"}`` once serving (without
+``--web``: ``{"rrd", "viewer", "exit_code"}`` when the native viewer closes).
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -21,7 +25,7 @@ from pathlib import Path
 
 from wmr_mj.errors import ConfigError
 
-__all__ = ["cmd_view", "resolve_recording", "web_url"]
+__all__ = ["cmd_view", "resolve_recording", "web_url", "has_display"]
 
 
 def resolve_recording(path: str | Path) -> Path:
@@ -108,9 +112,42 @@ def _stop(proc: subprocess.Popen) -> None:
             continue
 
 
+def has_display() -> bool:
+    """Whether a native window can open: always on macOS and Windows, elsewhere when ``DISPLAY`` (X11),
+    ``WAYLAND_DISPLAY`` or ``WAYLAND_SOCKET`` is set (what the viewer's windowing library, winit, needs)."""
+    if sys.platform in ("darwin", "win32"):
+        return True
+    return any(os.environ.get(v) for v in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"))
+
+
+def _open_native(rrd: Path) -> int:
+    """The native viewer on ``rrd``; its recording server listens on 127.0.0.1 only. Its log goes to a temporary
+    file, of which the last error line is printed (one line) when the viewer fails."""
+    import tempfile
+
+    cmd = [sys.executable, "-m", "rerun", "--bind", "127.0.0.1", str(rrd)]
+    with tempfile.TemporaryFile() as log:
+        rc = subprocess.call(cmd, stderr=log)
+        if rc == 0:
+            return 0
+        log.seek(0)
+        lines = [ln.strip() for ln in log.read().decode(errors="replace").splitlines() if ln.strip()]
+    last = next((ln for ln in reversed(lines) if "error" in ln.lower()), lines[-1] if lines else f"exit code {rc}")
+    last = re.sub(r" at \S+\.rs:\d+", "", last)  # the Rust source location of the error
+    print(f"wmr-mj: error: view: the Rerun viewer stopped ({last[-300:]}); on a machine without a display serve "
+          f"the web viewer instead: wmr-mj view {rrd} --web", file=sys.stderr)
+    return 1
+
+
 def cmd_view(args) -> int:
     """The ``wmr-mj view`` command."""
     rrd = resolve_recording(args.path)
     if args.web:
         return _serve(rrd, _port("--port", args.port), _port("--grpc-port", args.grpc_port), args.json)
-    return subprocess.call([sys.executable, "-m", "rerun", str(rrd)])
+    if not has_display():
+        raise ConfigError(f"view: no display to open the Rerun viewer on (DISPLAY, WAYLAND_DISPLAY and WAYLAND_SOCKET "
+                          f"are unset); serve the web viewer instead: wmr-mj view {args.path} --web")
+    rc = _open_native(rrd)
+    if rc == 0 and args.json:
+        print(json.dumps({"rrd": str(rrd), "viewer": "native", "exit_code": rc}))
+    return rc

@@ -34,17 +34,18 @@ def _per_call_us(fn, n: int) -> float:
     return (time.perf_counter() - t) / n * 1e6
 
 
-def run_bench(scenario_path=None) -> dict:
-    """Measure and return the benchmark figures (see the module docstring)."""
+def run_bench(scenario=None) -> dict:
+    """Measure and return the benchmark figures (see the module docstring) of ``scenario``: a loaded
+    :class:`~wmr_mj.scenario.Scenario`, a path or a packaged name (default paper_circle)."""
     import mujoco
     import mujoco.rollout
 
     from wmr_mj.engines.setup import build_closed_loop
     from wmr_mj.engines.mujoco_engine import MujocoEngine
     from wmr_mj.plant import make_plant, place_robot
-    from wmr_mj.scenario.loading import load_scenario
+    from wmr_mj.scenario.loading import Scenario, load_scenario
 
-    sc = load_scenario(scenario_path)
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         setup = build_closed_loop(sc, emit_warnings=False)
@@ -198,7 +199,7 @@ def doc_text(r: dict, machine: str, runs: list[dict]) -> str:
 
 
 def cmd_bench(args) -> int:
-    """``wmr-mj bench [SCENARIO] [--repeat N] [--json] [--doc [FILE]]``."""
+    """``wmr-mj bench [SCENARIO] [--repeat N] [--json] [--doc [FILE]] [--set SECTION.KEY=VALUE ...]``."""
     import statistics
     from pathlib import Path
 
@@ -210,7 +211,10 @@ def cmd_bench(args) -> int:
     doc = getattr(args, "doc", None)
     if doc is not None and not Path(doc).is_file():
         raise ConfigError(f"--doc: {doc} does not exist")
-    runs = [run_bench(getattr(args, "scenario", None)) for _ in range(repeat)]
+    from wmr_mj.scenario.overrides import scenario_from_args
+
+    sc = scenario_from_args(args)  # the scenario with its --set overrides, checked before any measurement
+    runs = [run_bench(sc) for _ in range(repeat)]
     med = statistics.median_low([x["ratio"] for x in runs])
     r = next(x for x in runs if x["ratio"] == med)
     if doc is not None:

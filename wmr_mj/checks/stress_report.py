@@ -10,6 +10,7 @@ exits 1 when ``docs/stress.md`` differs (the runs are deterministic; no wall tim
 
 from __future__ import annotations
 
+import json
 import sys
 import warnings
 from pathlib import Path
@@ -209,8 +210,9 @@ def generate(progress=None, duration_s: float | None = None, limits: bool = True
 
 
 def cmd_stress(args) -> int:
-    """``wmr-mj stress [--out docs/stress.md] [--force] [--check]``: writes (or checks) the document and
-    README.md's copy of its summary."""
+    """``wmr-mj stress [--out docs/stress.md] [--force] [--check] [--json]``: writes (or checks) the document and
+    README.md's copy of its summary; ``--json`` prints ``{"documents": [{"path", "state"}], "up_to_date"}`` instead
+    of a line per document and no progress messages."""
     from wmr_mj.checks.docgen import EXIT_CHECK_FAILED, ensure_writable, update_copies, update_document
     from wmr_mj.checks.stress_report_text import COMMAND
 
@@ -226,9 +228,13 @@ def cmd_stress(args) -> int:
     text = generate(progress)
     docs = [update_document(out, text, check=args.check), *update_copies(text, out, COMMAND, check=args.check)]
     stale = [d for d in docs if not d.up_to_date] if args.check else []
-    for d in docs:
-        print(f"{d.path}: " + ("up to date" if args.check and d.up_to_date else "differs from a fresh run" if args.check
-                               else "written"), file=sys.stderr if d in stale else sys.stdout)
+    states = [("up to date" if d.up_to_date else "differs from a fresh run") if args.check else "written" for d in docs]
+    if getattr(args, "json", False):
+        print(json.dumps({"documents": [{"path": str(d.path), "state": st} for d, st in zip(docs, states)],
+                          "up_to_date": not stale}))
+    for d, st in zip(docs, states):
+        if not getattr(args, "json", False):
+            print(f"{d.path}: {st}", file=sys.stderr if d in stale else sys.stdout)
         if d in stale and d.diff:
             print(d.diff, file=sys.stderr)
     if stale:

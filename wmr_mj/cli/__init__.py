@@ -226,27 +226,49 @@ def cmd_league(args) -> int:
 
 
 def cmd_schema(args) -> int:
-    """Print the JSON Schema of scenario files, write it (``--out``) or check a copy (``--check``)."""
+    """Print the JSON Schema of scenario files, write it (``--out``) or check a copy (``--check``); with ``--json``
+    the verdict of ``--check`` (``{"check", "up_to_date", "command"}``) or ``--out`` (``{"out", "written"}``)."""
     from wmr_mj.scenario.schema import scenario_json_schema_text, schema_file_is_current, write_schema_file
 
     if args.check:
-        if not schema_file_is_current(args.check):
-            print(f"wmr-mj: {args.check} differs from the schema of this version; regenerate it with "
-                  f"'wmr-mj schema --out {args.check} --force'", file=sys.stderr)
-            return 1
-        if not args.json:
+        current = schema_file_is_current(args.check)
+        command = f"wmr-mj schema --out {args.check} --force"
+        if args.json:
+            print(json.dumps({"check": args.check, "up_to_date": current, "command": command}))
+        elif current:
             print(f"{args.check}: up to date")
-    elif args.out:
+        if not current:
+            print(f"wmr-mj: {args.check} differs from the schema of this version; regenerate it with '{command}'",
+                  file=sys.stderr)
+        return 0 if current else 1
+    if args.out:
         write_schema_file(args.out, force=args.force)
+        if args.json:
+            print(json.dumps({"out": args.out, "written": True}))
     else:
         sys.stdout.write(scenario_json_schema_text())
     return 0
+
+
+class _Version(argparse.Action):
+    """``--version``: the versions of wmr-mj (and its git revision in a clone), MuJoCo and Python."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, help="print the versions of wmr-mj (and its git revision in a "
+                         "clone), MuJoCo and Python, and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from wmr_mj.provenance import version_text
+
+        print(version_text())
+        parser.exit(0)
 
 
 def build_parser() -> argparse.ArgumentParser:
     ap = _Parser(prog="wmr-mj", description="wmr-mj: a MuJoCo validation testbed for controllers of nonholonomic "
                  "wheeled mobile robots (first subject: the SQS controller of the paper). Quick start: 'wmr-mj run' "
                  "runs the paper's circle on the analytic engine.")
+    ap.add_argument("--version", action=_Version)
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("design", help="SQS design, certificate, and the paper's values beside ours")
@@ -278,8 +300,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("compare", help="model-vs-physics cross-check: structural, open loop, closed loop")
-    p.add_argument("scenario")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("scenario", help="scenario .toml (or the name of a packaged one)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--out", metavar="DIR", help="write compare.json and PNG figures here")
     p.add_argument("--force", action="store_true", help="write into an output folder that already holds files")
     p.add_argument("--sweep", action="store_true", help="also sweep the contact settings (open loop)")
@@ -294,7 +316,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("inspect", help="channels, metadata and recomputed metrics of a run.mcap; or compare two")
     p.add_argument("file", help="a .mcap file written by 'wmr-mj run'")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--against", metavar="OTHER.mcap", help="compare with a second recording (metrics and series)")
     p.set_defaults(func=cmd_inspect)
 
@@ -303,18 +325,21 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--out", metavar="FILE", help="write it to FILE instead of printing it")
     g.add_argument("--check", metavar="FILE", help="exit 1 when FILE differs from the schema of this version")
     p.add_argument("--force", action="store_true", help="overwrite an existing --out FILE")
-    p.add_argument("--json", action="store_true", help="no messages (the schema is JSON anyway)")
+    p.add_argument("--json", action="store_true", help="print one JSON object: the schema, or the verdict of "
+                   "--check ({\"check\", \"up_to_date\", \"command\"}) or --out ({\"out\", \"written\"})")
     p.set_defaults(func=cmd_schema)
 
     p = sub.add_parser("stress", help="generate docs/stress.md: the paper's controller on stressed plants (issue 9)")
     p.add_argument("--out", metavar="FILE", default="docs/stress.md")
     p.add_argument("--force", action="store_true", help="overwrite an existing report")
     p.add_argument("--check", action="store_true", help="exit 1 when FILE differs from a fresh run")
-    p.add_argument("--json", action="store_true", help="no progress messages")
+    p.add_argument("--json", action="store_true", help="print one JSON object {\"documents\": [{\"path\", \"state\"}], "
+                   "\"up_to_date\"} instead of lines (no progress messages)")
     p.set_defaults(func=cmd_stress)
 
     p = sub.add_parser("bench", help="closed-loop MuJoCo steps/s against bare mujoco.rollout stepping")
     bench.add_arguments(p)
+    _add_set(p)
     p.set_defaults(func=bench.cmd_bench)
 
     p = sub.add_parser("control-rate", help="slowest stable control rate of a scenario's gains; regenerates "

@@ -183,7 +183,7 @@ def engine_law(setup, truth: Truth | None = None, allow_linear: bool = True) -> 
         return EngineLaw(tick=ctrl.voltage, feedforward=ctrl.v_ff, feedback=ctrl.feedback,
                          linear=law if allow_linear else None, driver=None)
     ctrl.reset()
-    linear = ctrl.linear_law() if allow_linear else None
+    linear = ctrl.linear_law() if allow_linear and callable(getattr(ctrl, "linear_law", None)) else None
     feedback = getattr(ctrl, "feedback", None)
     feedback = feedback if callable(feedback) else None
     ff = np.asarray(ctrl.feedforward_v, float)

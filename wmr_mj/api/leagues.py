@@ -14,6 +14,7 @@ from typing import Iterable, Literal
 
 from wmr_mj.api.scenarios import ScenarioLike, as_scenario
 from wmr_mj.errors import ConfigError
+from wmr_mj.league import DEFAULT_ENGINE
 
 __all__ = ["League", "league"]
 
@@ -157,7 +158,7 @@ def _write(lg: League, d: Path) -> None:
 
 
 def league(scenarios: ScenarioLike | Iterable, controllers: Iterable[str] | None = None,
-           engine: Literal["analytic", "mujoco", "both"] = "analytic", out=None, *,
+           engine: Literal["analytic", "mujoco", "both"] = DEFAULT_ENGINE, out=None, *,
            overrides: dict | None = None, record: bool = False, if_exists: Literal["error", "replace", "new"] = "error",
            progress: bool = False, workers: int = 0) -> League:
     """Run every controller on every scenario and engine: the same plant, reference, limits, design and sensors
@@ -173,7 +174,8 @@ def league(scenarios: ScenarioLike | Iterable, controllers: Iterable[str] | None
         ``"file:path.py:ClassName"``; default every shipped controller (``sqs``, ``sqs_pose``, ``lqr``,
         ``kanayama``, ``pid_wheels``).
     engine : {"analytic", "mujoco", "both"}
-        The engines of every scenario given without its own.
+        The engines of every scenario given without its own; default :data:`wmr_mj.league.DEFAULT_ENGINE`
+        (``"analytic"``, as ``wmr-mj league``).
     out : str, Path or OutputFolder, optional
         Folder for ``league.json``, ``league.md``, figures and each entry's ``metrics.json``. Without it nothing
         is written.

@@ -5,11 +5,13 @@ robot, runs every sample on every engine of the campaign (serially, on the embed
 on ``--scheduler``), appends the rows of each finished batch to ``DIR/results.parquet``, keeps
 ``DIR/summary.json`` current and, when every sample is done, writes the report
 (:mod:`wmr_mj.campaign.report`). Ctrl-C or SIGTERM stop it with everything finished kept;
-``resume`` continues a stopped campaign without running a finished sample again.
+``resume`` continues a stopped campaign without running a finished sample again; resuming a campaign
+with nothing left to run keeps its ``summary.json`` (the elapsed time and speed of the run that did the work).
 """
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import sys
@@ -91,6 +93,20 @@ def summary_of(out: Path, campaign: Campaign, elapsed_s: float, steps_now: int, 
             "robot_steps_per_s": steps_now / elapsed_s if elapsed_s > 0 else 0.0, **extra}
 
 
+def _kept_summary(out: Path, campaign: Campaign) -> dict | None:
+    """``out/summary.json`` of a finished campaign when its counts are those of the rows in ``out`` (else ``None``:
+    the summary is made again)."""
+    try:
+        kept = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    fresh = summary_of(out, campaign, 0.0, 0, {})
+    counts = ("rows", "rows_expected", "ok", "diverged", "error", "success", "robot_steps", "complete")
+    if not isinstance(kept, dict) or any(kept.get(k) != fresh[k] for k in counts):
+        return None
+    return {**kept, "out": str(out), "interrupted": False}
+
+
 def _plan(campaign: Campaign, items: list[Item]) -> CampaignPlan:
     plan = CampaignPlan(campaign.nominal)
     firsts: dict = {}
@@ -115,6 +131,10 @@ def run_sweep(campaign: Campaign, out: Path, workers: int, scheduler: str | None
     done = store.done()
     items = [Item(i, e, campaign.points[i]) for i in range(campaign.samples) for e in campaign.engines
              if (i, e) not in done]
+    if resume and not items:
+        kept = _kept_summary(out, campaign)
+        if kept is not None:  # nothing left to run: the summary of the run that finished stays as it was
+            return kept, False
     plan = _plan(campaign, items)
     bar = SweepProgress(campaign.name, len(items), progress)
     interrupted = False

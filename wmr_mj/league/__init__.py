@@ -6,12 +6,16 @@ cluster (``--workers N``), :mod:`~wmr_mj.league.table` makes the tables and figu
 generated ``docs/league.md``, :mod:`~wmr_mj.league.command` the ``wmr-mj league`` command.
 """
 
-__all__ = ["LEAGUE_CONTROLLERS", "league_scenario", "run_league"]
+__all__ = ["LEAGUE_CONTROLLERS", "league_scenario", "run_league", "DEFAULT_ENGINE"]
+
+#: The engines of a league when none are given, for ``wmr-mj league`` and :func:`wmr_mj.league` alike: the
+#: analytic engine (seconds per entry; ``"both"`` adds MuJoCo), as ``wmr-mj run``.
+DEFAULT_ENGINE = "analytic"
 
 
 def __getattr__(name: str):
     # on first use: the CLI's parser imports wmr_mj.league.command, which must not load the engines
-    if name in __all__:
+    if name in __all__[:3]:
         from wmr_mj.league import runner
 
         return getattr(runner, name)

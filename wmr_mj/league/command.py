@@ -13,6 +13,7 @@ another in this process (cheapest for small leagues: no cluster to start). ``--d
 from __future__ import annotations
 
 from wmr_mj.errors import ConfigError
+from wmr_mj.league import DEFAULT_ENGINE
 
 __all__ = ["add_league_parser", "parse_controllers", "check_kinds"]
 
@@ -24,7 +25,8 @@ def add_league_parser(sub, add_set, func) -> None:
                    "(default with --doc: the scenarios of docs/league.md)")
     p.add_argument("--controllers", metavar="A,B,...", default=None,
                    help="controller kinds (default: sqs,sqs_pose,lqr,kanayama,pid_wheels)")
-    p.add_argument("--engine", choices=["analytic", "mujoco", "both"], default="both")
+    p.add_argument("--engine", choices=["analytic", "mujoco", "both"], default=DEFAULT_ENGINE,
+                   help=f"engines of every scenario (default {DEFAULT_ENGINE}; the scenarios of --doc have their own)")
     p.add_argument("--out", metavar="DIR", help="output folder (default: runs/league-<time>)")
     p.add_argument("--force", action="store_true", help="write into a folder that holds files / replace --doc FILE")
     p.add_argument("--json", action="store_true", help="print one JSON object {\"results\": [...]}")

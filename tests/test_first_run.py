@@ -216,6 +216,7 @@ def test_stress_json_is_one_object_without_progress(tmp_path, monkeypatch, capsy
     cap = capsys.readouterr()
     js = json.loads(cap.out)
     assert js["up_to_date"] is False and js["documents"][0]["state"] == "differs from a fresh run"
+    assert cap.err.startswith(f"{doc}: differs from a fresh run\n")  # the stale document on stderr, with its diff
 
 
 # ------------------------------------------------------------------ unknown names, and whose key an error has

@@ -232,8 +232,8 @@ def cmd_stress(args) -> int:
     if getattr(args, "json", False):
         print(json.dumps({"documents": [{"path": str(d.path), "state": st} for d, st in zip(docs, states)],
                           "up_to_date": not stale}))
-    for d, st in zip(docs, states):
-        if not getattr(args, "json", False):
+    for d, st in zip(docs, states):  # a stale document is said on stderr, also under --json
+        if d in stale or not getattr(args, "json", False):
             print(f"{d.path}: {st}", file=sys.stderr if d in stale else sys.stdout)
         if d in stale and d.diff:
             print(d.diff, file=sys.stderr)

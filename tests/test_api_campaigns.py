@@ -111,8 +111,9 @@ def test_sweep_with_out_keeps_the_folder_and_writes_the_report_when_asked(campai
     assert s.out == tmp_path / "o" and s.report == tmp_path / "o" / "report.md" and s.report.is_file()
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["rows"] == s.rows == 6
     assert s.to_arrow().drop(["wall_time_s"]).equals(read_results(tmp_path / "o").drop(["wall_time_s"]))
-    again = wm.sweep(campaign_file, out=tmp_path / "o", resume=True)  # nothing left to run
-    assert again.rows == 6 and again.robot_steps == s.robot_steps and again.summary["robot_steps_this_run"] == 0
+    again = wm.sweep(campaign_file, out=tmp_path / "o", resume=True)  # nothing left to run: the summary is kept
+    assert again.rows == 6 and again.robot_steps == s.robot_steps and again.summary["robot_steps_this_run"] == 12000
+    assert (again.elapsed_s, again.robot_steps_per_s) == (s.elapsed_s, s.robot_steps_per_s)
 
 
 def test_sweep_interrupted_raises_with_the_rows_that_finished(campaign_file, tmp_path, monkeypatch):

@@ -120,6 +120,10 @@ def test_view_without_a_display_says_to_use_web(tmp_path, monkeypatch, capsys):
         "wmr-mj: error: view: no display to open the Rerun viewer on (DISPLAY, WAYLAND_DISPLAY and WAYLAND_SOCKET "
         f"are unset); serve the web viewer instead: wmr-mj view {tmp_path} --web\n")
     assert calls == []  # no viewer started
+    monkeypatch.setenv("DISPLAY", ":0")  # a display: the native viewer starts (here a stand-in that closes at once)
+    assert main(["view", str(tmp_path), "--json"]) == 0
+    assert calls[0][0][-3:] == ["--bind", "127.0.0.1", str(tmp_path / "run.rrd")]
+    assert json.loads(capsys.readouterr().out) == {"rrd": str(tmp_path / "run.rrd"), "viewer": "native", "exit_code": 0}
 
 
 def test_a_viewer_that_cannot_open_a_window_is_one_line_and_listens_on_loopback(tmp_path, monkeypatch, capsys):

@@ -62,7 +62,8 @@ def test_the_computed_torque_block_is_the_shipped_example():
     doc = _quiet_run(sc, controller=ns["ComputedTorque"], controller_params={"omega_n_rad_s": 60.0})
     shipped = _quiet_run(sc, engine="analytic", controller=f"file:{REPO / 'docs/examples/computed_torque.py'}:"
                          "ComputedTorque", controller_params={"omega_n_rad_s": 60.0})
-    assert np.array_equal(doc.series["analytic"].to_pandas().to_numpy(), shipped.series["analytic"].to_pandas().to_numpy())
+    a, b = doc.series["analytic"].to_pandas(), shipped.series["analytic"].to_pandas()
+    assert list(a.columns) == list(b.columns) and np.array_equal(a.to_numpy(), b.to_numpy())
     assert doc.metrics["analytic"]["max_dist_m"] < 1e-9
     (toml,) = _blocks("toml")
     example = tomllib.loads((REPO / "docs" / "examples" / "computed_torque.toml").read_text())

@@ -99,7 +99,8 @@ def test_a_relative_controller_file_on_the_command_line_is_relative_to_the_worki
     assert {k: v for k, v in api.items() if k != "wall_time_s"} == {
         k: v for k, v in js["metrics"].items() if k != "wall_time_s"}
     # --controllers too; and inside a scenario file a relative path stays relative to that file
-    assert main(["run", "paper_circle", "--controllers", "sqs,file:my_ctl.py:ComputedTorque", *short, "--out", "c"]) == 0
+    kinds = "sqs,file:my_ctl.py:ComputedTorque"
+    assert main(["run", "paper_circle", "--controllers", kinds, *short, "--out", "c"]) == 0
     assert json.loads(capsys.readouterr().out)["controllers"] == ["sqs", "file:my_ctl.py:ComputedTorque"]
     (tmp_path / "elsewhere").mkdir()
     shutil.copy(REPO / "docs" / "examples" / "computed_torque.py", tmp_path / "elsewhere" / "beside.py")

@@ -2,8 +2,8 @@
 
 Without ``--web`` the native viewer of the installed rerun-sdk opens the file (its recording server on
 127.0.0.1 only); on a machine without a display (no ``DISPLAY``, ``WAYLAND_DISPLAY`` or ``WAYLAND_SOCKET``)
-the command says to use ``--web`` instead (exit code 2), and a viewer that fails is one line (exit 1). With ``--web`` (a
-headless machine, e.g. a cluster node) the rerun-sdk's own server loads the recording and serves
+the command says to use ``--web`` instead (exit code 2), and a viewer that fails is one line (exit 1).
+With ``--web`` (a headless machine, e.g. a cluster node) the rerun-sdk's own server loads the recording and serves
 Rerun's web viewer on ``localhost`` (HTTP on ``--port``, the recording over gRPC on ``--grpc-port``);
 the command prints the URL to open, and the ``ssh -L`` forwarding of both ports for a remote machine,
 and serves until Ctrl-C. ``--json`` prints ``{"url", "rrd", "port", "grpc_port"}`` once serving (without

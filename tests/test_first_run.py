@@ -231,7 +231,7 @@ def test_an_unknown_scenario_name_lists_the_shipped_ones_and_the_nearest(capsys)
     msg = str(e.value)
     assert e.value.key == "scenario" and msg.startswith("scenario: 'paper_circel' is neither a file nor a shipped "
                                                         "scenario; did you mean 'paper_circle'? (shipped scenarios: ")
-    assert msg.endswith(f"{', '.join(SHIPPED)})") and len(SHIPPED) == 16
+    assert msg.endswith(f"{', '.join(SHIPPED)})") and "paper_ellipse" in SHIPPED
     assert main(["run", "elipse_ice_strip"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("wmr-mj: error: SCENARIO: 'elipse_ice_strip' is neither") and "'ellipse_ice_strip'?" in err

@@ -180,6 +180,13 @@ def _subcommands() -> dict:
     return dict(sub.choices)
 
 
+def test_every_command_that_takes_a_scenario_takes_set():
+    """The README: every command that takes a scenario also takes --set."""
+    takes = {n for n, p in _subcommands().items() if any(a.dest in ("scenario", "scenarios") for a in p._actions)}
+    assert takes == {"design", "run", "compare", "bench", "control-rate", "contact-study", "league"}
+    assert all(any("--set" in a.option_strings for a in _subcommands()[n]._actions) for n in takes)
+
+
 def test_every_command_has_json_that_prints_one_object():
     """The README: every command takes --json to print one JSON object; each one's help says so."""
     for name, p in _subcommands().items():

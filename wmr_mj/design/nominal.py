@@ -39,5 +39,6 @@ def given_heading_check(scenario: Scenario, reference: Reference | None = None,
     """
     if scenario.reference["given_heading"] != "paper":
         return None
-    reference = reference or build_reference(scenario)
+    if reference is None:
+        reference = build_reference(scenario)
     return check_given_heading(reference.shape, ticks if ticks is not None else reference.sample(control_ticks(scenario)))

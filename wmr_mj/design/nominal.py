@@ -35,7 +35,18 @@ def given_heading_check(scenario: Scenario, reference: Reference | None = None,
                         ticks: ReferenceSamples | None = None) -> HeadingCheck | None:
     """The paper's printed heading against the feasible one at the control ticks (errata E9, E10).
 
-    ``None`` unless ``[reference] given_heading = "paper"`` and the shape has a printed heading.
+    Parameters
+    ----------
+    scenario : Scenario
+    reference : Reference, optional
+        The scenario's feasible reference (built when not given).
+    ticks : ReferenceSamples, optional
+        ``reference`` sampled at :func:`control_ticks` (sampled when not given).
+
+    Returns
+    -------
+    HeadingCheck or None
+        ``None`` unless ``[reference] given_heading = "paper"`` and the shape has a printed heading.
     """
     if scenario.reference["given_heading"] != "paper":
         return None

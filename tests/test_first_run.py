@@ -251,6 +251,11 @@ def test_an_unknown_scenario_name_lists_the_shipped_ones_and_the_nearest(capsys)
     assert e.value.key == "campaign"
     assert main(["sweep", "offset_circle"]) == 2
     assert capsys.readouterr().err.startswith("wmr-mj: error: CAMPAIGN: 'offset_circle' is neither")
+    from wmr_mj.campaign.spec import campaign_from_text
+
+    with pytest.raises(wm.ConfigError, match=r"^base: no scenario 'paper_elipse' \(neither a packaged scenario nor a "
+                                             r"file paper_elipse\); did you mean 'paper_ellipse'\? \(shipped scenarios: "):
+        campaign_from_text("", {"base": "paper_elipse"}, None)
 
 
 def test_api_errors_name_the_api_argument_and_cli_errors_the_cli_label(tmp_path, capsys):

@@ -11,7 +11,7 @@ import difflib
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["shipped_dir", "shipped_names", "not_shipped"]
+__all__ = ["shipped_dir", "shipped_names", "not_shipped", "shipped_hint"]
 
 _TREE = Path(__file__).resolve().parent.parent
 
@@ -37,9 +37,14 @@ def not_shipped(given: str, what: str, folder: str = "scenarios") -> str:
     """The message for ``given``, neither a file nor a shipped ``what`` (``"scenario"``, ``"campaign"``): "file not
     found" for a path (a name with a suffix or a folder), else that it is neither; then the nearest shipped name
     (:func:`difflib.get_close_matches`) when one is close, and the shipped names."""
-    names = shipped_names(folder)
     p = Path(given)
     head = f"file not found: {given}" if p.suffix or p.name != given else f"{given!r} is neither a file nor a shipped {what}"
-    near = difflib.get_close_matches(p.stem, names, n=1)
-    hint = f"; did you mean {near[0]!r}?" if near else ""
-    return f"{head}{hint} (shipped {what}s: {', '.join(names)})"
+    return f"{head}{shipped_hint(given, what, folder)}"
+
+
+def shipped_hint(given: str, what: str, folder: str = "scenarios") -> str:
+    """``"; did you mean 'NAME'? (shipped WHATs: ...)"``: the shipped name nearest to ``given``'s stem
+    (:func:`difflib.get_close_matches`, when one is close) and every shipped name of ``folder``."""
+    names = shipped_names(folder)
+    near = difflib.get_close_matches(Path(given).stem, names, n=1)
+    return (f"; did you mean {near[0]!r}?" if near else "") + f" (shipped {what}s: {', '.join(names)})"

@@ -47,7 +47,7 @@ from wmr_mj.engines.metrics import METRIC_KEYS
 from wmr_mj.errors import ConfigError
 from wmr_mj.scenario import Scenario
 from wmr_mj.scenario.loading import deep_merge, load_scenario, packaged_scenario, validate
-from wmr_mj.shipped import not_shipped, shipped_dir
+from wmr_mj.shipped import not_shipped, shipped_dir, shipped_hint
 
 __all__ = ["Campaign", "load_campaign", "campaign_from_text", "METRICS", "MAX_SAMPLES", "packaged_campaign"]
 
@@ -191,7 +191,7 @@ def _resolve_base(base, where: Path | None) -> Path:
         return packaged_scenario(base)
     if not p.exists():
         raise ConfigError(f"base: no scenario {base!r} (neither a packaged scenario nor a file "
-                          f"{p if where is not None else base})")
+                          f"{p if where is not None else base}){shipped_hint(base, 'scenario')}")
     return p
 
 

@@ -19,8 +19,9 @@ class ConfigError(ValueError):
         The one-line message; when ``key`` is not given it is read from the message, the text before
         the first ``": "``.
     key : str, optional
-        The scenario key (dot path, e.g. ``"simulation.duration_s"``) or argument (``"--log-rate-hz"``,
-        ``"SCENARIO"``) that is wrong. When given and the message does not start with it, the message
+        The scenario key (dot path, e.g. ``"simulation.duration_s"``) or argument that is wrong: the API's
+        argument (``"scenario"``, ``"log_rate_hz"``) from the API, the command line's (``"SCENARIO"``,
+        ``"--log-rate-hz"``) from the CLI. When given and the message does not start with it, the message
         is prefixed with ``"<key>: "``.
 
     Attributes
@@ -49,8 +50,8 @@ class ConfigError(ValueError):
 
 
 class WmrWarning(UserWarning):
-    """Something a user should know about a run or a design that does not stop it (a printed heading that
-    disagrees with its path, a ``gamma`` below ``gamma_min``, a clamped log rate, an interrupted run).
+    """Something a user should know about a run or a design that does not stop it (a run started on a printed
+    heading that disagrees with its path, a ``gamma`` below ``gamma_min``, a clamped log rate, a diverged run).
 
     Filter them like any warning: ``warnings.simplefilter("ignore", wmr_mj.WmrWarning)``.
     """

@@ -22,6 +22,7 @@ from wmr_mj.campaign.overview import OUTCOME_COLOURS
 from wmr_mj.campaign.store import read_results
 from servers import assert_port_closes
 from wmr_mj.cli import main
+from requirements_of_ci import skip_unless_ci_provides
 
 REPO = Path(__file__).resolve().parents[1]
 CAMPAIGN = """
@@ -92,8 +93,9 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-@pytest.mark.skipif(shutil.which("chromium") is None, reason="needs Debian's chromium (apt-get install chromium)")
 def test_web_viewer_shows_the_campaign_in_headless_chromium(campaign_dir, tmp_path):
+    if shutil.which("chromium") is None:
+        skip_unless_ci_provides("chromium", "needs Debian's chromium (apt-get install chromium)")
     port, grpc = _free_port(), _free_port()
     env = dict(os.environ, PYTHONPATH=str(REPO))
     view = subprocess.Popen([sys.executable, "-m", "wmr_mj.cli", "view", str(campaign_dir), "--web", "--port",

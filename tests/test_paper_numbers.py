@@ -23,6 +23,7 @@ from wmr_mj.checks.paper_numbers import PRINTED
 from wmr_mj.design import design_for
 from wmr_mj.model.params import PAPER_PARAMS, RobotParams
 from wmr_mj.model.reduced_model import ReducedModel
+from requirements_of_ci import skip_unless_ci_provides
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -82,7 +83,7 @@ def test_the_checks_transcription_is_the_same():
 def test_printed_snippets_are_in_the_paper():
     text = _paper_text()
     if text is None:
-        pytest.skip("the paper's text is not beside the repository (set WMR_MJ_PAPER to its path)")
+        skip_unless_ci_provides("paper", "the paper's text is not beside the repository (set WMR_MJ_PAPER to its path)")
     section = text[text.index("IV. SIMULATION"):text.index("A. Circular Trajectory")]
     for key, (_, snippet) in PRINTED.items():
         assert snippet in section, key

@@ -26,6 +26,7 @@ import rerun as rr
 from servers import assert_port_closes, stop_process_group
 from wmr_mj.recording.rerun_blueprint import TIMELINE, view_names
 from wmr_mj.recording.writer import write_run_recordings
+from requirements_of_ci import skip_unless_ci_provides
 
 rx = pytest.importorskip("rerun.experimental")
 if not hasattr(rx, "ViewerClient"):  # pragma: no cover - rerun-sdk without the viewer client
@@ -67,14 +68,15 @@ def viewer(tmp_path_factory):
             if proc.poll() is not None:
                 tail = log.read_text(errors="replace").strip().splitlines()
                 msg = next((line for line in tail if "panicked" in line or "rror" in line), tail[-1] if tail else "")
-                pytest.skip(f"the Rerun viewer cannot start here (exit {proc.returncode}): {msg[:300]}")
+                skip_unless_ci_provides("vulkan", f"the Rerun viewer cannot start here (exit {proc.returncode}): "
+                                                  f"{msg[:300]}")
             try:
                 c = rx.ViewerClient(f"rerun+http://127.0.0.1:{port}/proxy")
                 c.get_state()
                 client = c
             except Exception:  # noqa: BLE001 - not listening yet
                 if time.monotonic() > deadline:
-                    pytest.skip(f"the Rerun viewer did not answer within {STARTUP_S:.0f} s")
+                    pytest.fail(f"the Rerun viewer started but did not answer within {STARTUP_S:.0f} s")
                 time.sleep(0.5)
         yield client
     finally:

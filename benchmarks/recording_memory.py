@@ -91,7 +91,7 @@ def recording_phase(scenario: str | None, engine: str, duration_s: float, rate: 
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-#: Peak RSS the 200 s run at 1000 Hz must stay under (issue 8, deliverable 7) [MB].
+#: Peak RSS the 200 s run at 1000 Hz must stay under [MB] (the target of docs/recordings.md).
 TARGET_MB = 400.0
 #: Name of the generated section in the document.
 SECTION = "recording-memory"

@@ -17,7 +17,7 @@ Usage::
     python benchmarks/recording_overhead.py [SCENARIO] [--engines analytic,mujoco,both] [--log-rate-hz 100]
                                             [--repeat 3] [--json]
 
-Target (issue 5): at most 25 % of the run's wall time at the default rate (100 Hz).
+Target: at most 25 % of the run's wall time at the default rate (100 Hz).
 """
 
 from __future__ import annotations

@@ -2,7 +2,8 @@
 
 ``V_k = sat(V_ff,k + K eta_k)``, ``eta = [q2_ref - q2, q2'_ref - q2']``, one static gain ``K`` from the SQS
 design (Section III-C, :mod:`controllers.sqs`). The scalar law is :class:`controllers.tracking.TrackingController`
-unchanged (so every result of the testbed before the interface stays bit for bit); it is a linear law, so
+as it is (so a run through the interface gives the scalar law's results bit for bit: the fingerprints of
+``tests/test_default_runs_unchanged.py``); it is a linear law, so
 engines may run it compiled (:meth:`SQSController.linear_law`).
 """
 

@@ -84,7 +84,7 @@ class Recording:
     @property
     def controllers(self) -> dict:
         """Engine -> ``{"kind", "params"}`` of the controller that drove it (metadata ``controller_kind``,
-        ``controller_params``; empty for files written before they were recorded)."""
+        ``controller_params``; empty when the file's metadata has no controller records)."""
         from wmr_mj.recording.controller_meta import controllers_in_metadata
 
         return controllers_in_metadata(self.metadata)

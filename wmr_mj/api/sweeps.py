@@ -1,4 +1,4 @@
-"""A robustness campaign (issue 10) from Python: :func:`sweep` runs every sample of a campaign on every engine
+"""A robustness campaign from Python: :func:`sweep` runs every sample of a campaign on every engine
 of it and returns a :class:`Sweep`, whose rows are a table (:meth:`Sweep.to_arrow`, :meth:`Sweep.to_pandas`).
 
 A campaign needs a folder while it runs (its rows are appended batch by batch to ``results.parquet``, so that

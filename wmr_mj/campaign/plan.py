@@ -9,7 +9,7 @@ Robustness means the controller does not know the perturbation. A scenario's key
   reference sampled at the control ticks and the feedforward (eq. 28) are computed once per distinct
   combination of these: once per campaign when no factor touches them;
 * **run keys**, everything else (``[mujoco]``, the physics step, the start offsets, and the
-  plant-realism sections of issue 9): the plant and the start state of one sample.
+  plant sections ``[plant]``, ``[motor]``, ``[terrain]``): the plant and the start state of one sample.
 
 A sample runs exactly what ``wmr-mj run BASE --set ...`` with its values runs: the same controller,
 plant and start state (tested), so the command printed for a sample reproduces it alone.

@@ -3,7 +3,7 @@
 An engine asks :func:`engine_law` once per run for an :class:`EngineLaw` and then calls ``law.tick(k, q_r, q_l,
 w_r, w_l)`` at every control tick with the encoder readings; it never calls the controller otherwise. Without a
 pose sensor the tick is the controller's own :meth:`~controllers.Controller.encoder_voltage` (for the SQS law
-the scalar law itself, so the hot path is what it was before the interface). With a pose sensor
+the scalar law itself: no Measurement object and no interface call per tick). With a pose sensor
 (``[sensors] pose``) a :class:`PoseDriver` fills the controller's :class:`~controllers.Measurement` with the
 pose estimate:
 

@@ -41,7 +41,7 @@ def run_metrics(ts: TimeSeries, wall_time_s: float) -> dict:
     m["wall_time_s"] = float(wall_time_s)
     m["max_abs_wheel_rate_rad_s"] = float(np.max(np.abs(ts.q2dot)))
     m["max_abs_heading_error_rad"] = float(np.max(np.abs(ts.heading_error_rad)))
-    if "motor_current_a" in ts.info:  # runs with a plant stressor (issue 9) record the motor currents
+    if "motor_current_a" in ts.info:  # runs with a plant stressor record the motor currents
         m["max_abs_current_a"] = float(np.max(np.abs(ts.info["motor_current_a"])))
     m["completed"] = bool(ts.completed)
     m.update(comparison_metrics(ts))

@@ -1,7 +1,7 @@
 """What every engine adds to a run's ``TimeSeries.info["extras"]`` for the comparison metrics and the recordings.
 
-(A nested table, so that the recordings, which log every per-tick array of ``info``, are unchanged until they
-log these on purpose.)
+(A nested table: the recordings log every top-level per-tick array of ``info``
+(:func:`wmr_mj.recording.frames.info_arrays`) and none of ``extras``.)
 
 * ``motor_current_a``, ``motor_current_end_a`` (n, 2): armature current at the start and at the end of each
   hold of the voltage [A]: quasi-static (inductance neglected, eq. 18), ``i = (V - N K_b theta') / R_a`` with the

@@ -1,7 +1,7 @@
 """The plant: the robot as it really is, against the robot the controller is designed for (``[robot]``).
 
 A scenario's ``[robot]`` is the design robot (design, feedforward, certificate); ``[plant]`` and
-``[motor]`` say how the real robot differs (issue 9). :class:`PlantParams` holds the plant's numbers:
+``[motor]`` say how the real robot differs. :class:`PlantParams` holds the plant's numbers:
 
 * ``robot``: a :class:`~wmr_mj.model.params.RobotParams` of the plant (``[plant.robot]`` absolute values,
   ``[plant.scale]`` factors of the design's keys; derived quantities such as ``I_p`` follow from them);

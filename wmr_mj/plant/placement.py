@@ -132,7 +132,7 @@ def place_robot(model: "mujoco.MjModel", data: "mujoco.MjData", params: RobotPar
     data.qpos[jr.qposadr[0]], data.qpos[jl.qposadr[0]] = float(q2[0]), float(q2[1])
     if radii is None:
         v, w = twist_from_wheel_rates(float(q2dot[0]), float(q2dot[1]), params)
-    else:  # unequal wheels (a plant of issue 9)
+    else:  # unequal wheels ([plant] wheel radii)
         v = 0.5 * (radii[0] * float(q2dot[0]) + radii[1] * float(q2dot[1]))
         w = 0.5 * (radii[0] * float(q2dot[0]) - radii[1] * float(q2dot[1])) / params.b_m
     data.qvel[0:3] = [v * math.cos(phi), v * math.sin(phi), 0.0]

@@ -43,7 +43,7 @@ def controller_fields(plans) -> dict[str, list[str]]:
 
 def controllers_in_metadata(metadata: dict[str, dict[str, str]]) -> dict[str, dict]:
     """Robot -> ``{"kind", "params"}`` from an MCAP's metadata records (``wmr_mj.engine.<robot>``, else the run's
-    ``wmr_mj.run`` for every robot); empty for a recording written before the controller was recorded."""
+    ``wmr_mj.run`` for every robot); empty when the metadata holds no controller records."""
     def one(md: dict) -> dict | None:
         if not md.get("controller_kind"):
             return None

@@ -15,6 +15,8 @@ import struct
 
 import numpy as np
 
+from .linear_voltage import linear_voltage
+
 __all__ = ["TrackingController", "linearised_feedforward"]
 
 
@@ -87,7 +89,8 @@ class TrackingController:
         self._ref = memoryview(self._rows).cast("B")
         self._row = struct.Struct("6d").unpack_from
         self._k = tuple(float(x) for x in K.ravel())
-        self._vmax = float(supply_voltage_v) if supply_voltage_v is not None else None
+        self._limited = supply_voltage_v is not None
+        self._vmax = float(supply_voltage_v) if self._limited else 0.0
 
     def __getstate__(self) -> dict:
         # the bound unpacker and the memoryview cannot be pickled (campaigns ship controllers to Dask
@@ -100,17 +103,9 @@ class TrackingController:
         self._row = struct.Struct("6d").unpack_from
 
     def voltage(self, k: int, q_r: float, q_l: float, w_r: float, w_l: float) -> tuple[float, float]:
-        """Commanded voltages ``(V_r, V_l)`` [V] at tick ``k`` from measured angles and rates."""
-        qr_d, ql_d, wr_d, wl_d, ffr, ffl = self._row(self._ref, 48 * k)
-        e0, e1, e2, e3 = qr_d - q_r, ql_d - q_l, wr_d - w_r, wl_d - w_l
-        k00, k01, k02, k03, k10, k11, k12, k13 = self._k
-        vr = ffr + k00 * e0 + k01 * e1 + k02 * e2 + k03 * e3
-        vl = ffl + k10 * e0 + k11 * e1 + k12 * e2 + k13 * e3
-        vmax = self._vmax
-        if vmax is not None:
-            vr = vmax if vr > vmax else (-vmax if vr < -vmax else vr)
-            vl = vmax if vl > vmax else (-vmax if vl < -vmax else vl)
-        return vr, vl
+        """Commanded voltages ``(V_r, V_l)`` [V] at tick ``k`` from measured angles and rates
+        (:func:`controllers.linear_voltage.linear_voltage`)."""
+        return linear_voltage(self._row(self._ref, 48 * k), self._k, q_r, q_l, w_r, w_l, self._limited, self._vmax)
 
     def feedback(self, q2: np.ndarray, q2dot: np.ndarray, ticks: np.ndarray | None = None) -> np.ndarray:
         """``V_fb = K eta`` [V] (before saturation) for measured ``q2``, ``q2'`` of shape (n, 2)."""

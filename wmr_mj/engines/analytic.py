@@ -1,7 +1,8 @@
 """Analytic engine: the reduced model (eq. 19) and the kinematics (eq. 16) in closed loop.
 
 Per control period the voltage is held (zero-order hold) and the wheel states
-``(q2, q2')`` advance by classical RK4 over ``control_period / physics_timestep`` substeps.
+``(q2, q2')`` advance by classical RK4 over ``control_period / physics_timestep`` substeps
+(:func:`wmr_mj.engines.tick_kernel.hold`, the function the campaign batch runs compiled).
 ``C_R`` depends on ``q2'`` only, so the wheel loop does not need the pose: the pose is
 integrated after the loop, vectorised, and exactly in the heading
 (``phi = phi_0 + h ((theta_r - theta_l) - (theta_r0 - theta_l0))``) and by cubic Hermite
@@ -18,6 +19,7 @@ import numpy as np
 
 from wmr_mj.engines.controller_driver import engine_law
 from wmr_mj.engines.run_extras import recorded_extras, run_extras
+from wmr_mj.engines.tick_kernel import LEVEL, hold
 from wmr_mj.engines.setup import ClosedLoopSetup
 from wmr_mj.model.kinematics import axle_from_com, twist_from_wheel_rates
 from wmr_mj.engines.timeseries import TimeSeries
@@ -136,11 +138,12 @@ class AnalyticEngine:
             return self._run_stressed(setup, model, progress)
         n = setup.n_ticks
         Minv = np.linalg.inv(model.M_R)
-        m00, m01, m10, m11 = (float(x) for x in Minv.ravel())
-        C = model.scalar_C_R()
+        mi = tuple(float(x) for x in Minv.ravel())
+        form, c = model.scalar_coefficients()
+        hd, g = LEVEL
         tracker = None
         if setup.scenario.sensors.get("pose", "none") == "external":
-            tracker = PoseTracker(setup, Minv, C)
+            tracker = PoseTracker(setup, Minv, model.scalar_C_R())
         law = engine_law(setup, truth=(lambda s: tracker.rows[s]) if tracker is not None else None)
         voltage = law.tick
         nsub = setup.substeps
@@ -162,22 +165,7 @@ class AnalyticEngine:
                 k_written = k
                 if k == n:
                     break
-                for _ in range(nsub):
-                    cr, cl = C(wr, wl)
-                    a1r = m00 * (vr - cr) + m01 * (vl - cl); a1l = m10 * (vr - cr) + m11 * (vl - cl)
-                    br, bl = wr + h2 * a1r, wl + h2 * a1l
-                    cr, cl = C(br, bl)
-                    a2r = m00 * (vr - cr) + m01 * (vl - cl); a2l = m10 * (vr - cr) + m11 * (vl - cl)
-                    cr_, cl_ = wr + h2 * a2r, wl + h2 * a2l
-                    cr, cl = C(cr_, cl_)
-                    a3r = m00 * (vr - cr) + m01 * (vl - cl); a3l = m10 * (vr - cr) + m11 * (vl - cl)
-                    dr, dl = wr + hs * a3r, wl + hs * a3l
-                    cr, cl = C(dr, dl)
-                    a4r = m00 * (vr - cr) + m01 * (vl - cl); a4l = m10 * (vr - cr) + m11 * (vl - cl)
-                    qr += h6 * (wr + 2.0 * br + 2.0 * cr_ + dr)
-                    ql += h6 * (wl + 2.0 * bl + 2.0 * cl_ + dl)
-                    wr += h6 * (a1r + 2.0 * a2r + 2.0 * a3r + a4r)
-                    wl += h6 * (a1l + 2.0 * a2l + 2.0 * a3l + a4l)
+                qr, ql, wr, wl = hold(form, c, mi, hd, g, qr, ql, wr, wl, vr, vl, nsub, hs, h2, h6)
                 if not (abs(wr) < DIVERGED_RATE_RAD_S and abs(wl) < DIVERGED_RATE_RAD_S):
                     completed, k_done, reason = False, k, "diverged"
                     break

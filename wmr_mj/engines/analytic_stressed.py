@@ -7,7 +7,8 @@ interface will be lifted from::
     sensing    the encoders' state of ``sensing_delay`` earlier (a delay line of per-step states; before
                t = 0 the robot rolled steadily: ``q(t) = q(0) + q'(0) t``)
     controller V_k = law.tick(k, measured angles and rates)   (the run's controller, wmr_mj.engines.controller_driver)
-    quantise   V_k rounded to a multiple of ``voltage_resolution_v``
+    quantise   V_k rounded to a multiple of ``voltage_resolution_v`` within the supply
+               (:func:`~wmr_mj.engines.tick_kernel.quantise_voltage`, as the MuJoCo engine)
     actuate    each physics step applies the command of ``actuation_delay`` earlier (a delay line of
                per-step commands; before t = 0 the feedforward ``V_ff(0)``)
 
@@ -17,7 +18,8 @@ Matthews 2002) on ``(q2, q2', i)`` with motor electrics (the current's ``-R/L`` 
 so any ``L/R`` is stable, and ``L -> 0`` gives the quasi-static current). The dynamics is
 ``M_R q2'' + C_R(q2') = V_eff + diag(1/K_m1) tau_g(phi)`` with ``V_eff = V`` (eq. 18) or
 ``V_eff = R_a i + K_b N q2'`` (``L i' = V - R_a i - K_b N q2'``, ``tau = N K_T i``), and the heading for
-the slope torque ``tau_g`` from the wheel angles (rolling: ``phi`` is a linear function of ``q2``).
+the slope torque ``tau_g`` from the wheel angles (rolling: ``phi`` is a linear function of ``q2``): the
+functions of :mod:`wmr_mj.engines.tick_kernel` (``accel``, ``rk4_step``).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import scipy.linalg as sla
 
 from wmr_mj.engines.base import DIVERGED_RATE_RAD_S, Progress
 from wmr_mj.engines.setup import ClosedLoopSetup
+from wmr_mj.engines.tick_kernel import accel, quantise_voltage, rk4_step, slope_terms
 from wmr_mj.errors import ConfigError
 from wmr_mj.model.plant_model import PlantModel
 from wmr_mj.model.plant_params import PlantParams
@@ -118,33 +121,18 @@ def run_stressed(setup: ClosedLoopSetup, model, law, progress: Progress | None =
     n, nsub = setup.n_ticks, setup.substeps
     voltage = law.tick
     hs = setup.physics_timestep_s
-    Minv = np.linalg.inv(model.M_R)
-    m00, m01, m10, m11 = (float(x) for x in Minv.ravel())
-    C = model.scalar_C_R()
-    tau_g = model.scalar_gravity() if isinstance(model, PlantModel) else None
-    k1r, k1l = (float(x) for x in pl.K_m1_NmV)
+    mi = tuple(float(x) for x in np.linalg.inv(model.M_R).ravel())
+    form, cf = model.scalar_coefficients()
     q0r, q0l = (float(x) for x in setup.initial_q2)
-    phi0 = float(setup.initial_pose[2])
-    rR, rL = pl.wheel_radius_m
-    hb = 0.5 / pl.robot.b_m
+    hd, g = slope_terms(model, pl, float(setup.initial_pose[2]), (q0r, q0l))
     elec = pl.electrical
     Rr, Rl = (float(x) for x in pl.R_a_ohm)
     Kr, Kl = (float(kb) * pl.robot.N for kb in pl.K_b_Vs)
     L = pl.inductance_h
 
-    def accel(qr, ql, wr, wl, ver, vel):
-        """q2'' [rad/s^2] for the effective voltages ``ve`` (eq. 19 plus the slope)."""
-        cr, cl = C(wr, wl)
-        ar, al = ver - cr, vel - cl
-        if tau_g is not None:
-            gr, gl = tau_g(phi0 + hb * (rR * (qr - q0r) - rL * (ql - q0l)))
-            ar += gr / k1r
-            al += gl / k1l
-        return m00 * ar + m01 * al, m10 * ar + m11 * al
-
     if elec:
         etd = [etd_coefficients(0.0, hs)] * 4 + [etd_coefficients(-Rr / L, hs), etd_coefficients(-Rl / L, hs)]
-        E2, E1, Q, F1, F2, F3 = (tuple(float(c[j]) for c in etd) for j in range(6))
+        E2, E1, Q, F1, F2, F3 = (tuple(float(e[j]) for e in etd) for j in range(6))
 
     qr, ql = q0r, q0l
     wr, wl = (float(x) for x in setup.initial_q2dot)
@@ -155,7 +143,7 @@ def run_stressed(setup: ClosedLoopSetup, model, law, progress: Progress | None =
     cmd = deque([vff0] * m_a)
     hist = deque([(q0r + wr * j * hs, q0l + wl * j * hs, wr, wl) for j in range(-m_s, 0)], maxlen=m_s + 1)
     res = setup.voltage_resolution_v
-    floor = math.floor
+    vmax = setup.supply_voltage_v if setup.supply_voltage_v is not None else math.inf
     rows, meas, acc, cur = [], [], [], []
     every = max(1, n // 100)
     completed, reason = True, ""
@@ -172,8 +160,7 @@ def run_stressed(setup: ClosedLoopSetup, model, law, progress: Progress | None =
             # ---- controller -> quantise
             vr, vl = voltage(k, mq[0], mq[1], mq[2], mq[3])
             if res:
-                vr = res * floor(vr / res + 0.5)
-                vl = res * floor(vl / res + 0.5)
+                vr, vl = quantise_voltage(vr, res, vmax), quantise_voltage(vl, res, vmax)
             rows.append((qr, ql, wr, wl, vr, vl))
             meas.append(mq)
             # the current now: the state, or quasi-static at the voltage the motors see from now on
@@ -197,7 +184,8 @@ def run_stressed(setup: ClosedLoopSetup, model, law, progress: Progress | None =
                     u = (qr, ql, wr, wl, ir, il)
 
                     def N(y):
-                        a_r, a_l = accel(y[0], y[1], y[2], y[3], Rr * y[4] + Kr * y[2], Rl * y[5] + Kl * y[3])
+                        a_r, a_l = accel(form, cf, mi, hd, g, y[0], y[1], y[2], y[3], Rr * y[4] + Kr * y[2],
+                                         Rl * y[5] + Kl * y[3])
                         return (y[2], y[3], a_r, a_l, (ur - Kr * y[2]) / L, (ul - Kl * y[3]) / L)
 
                     Nu = N(u)
@@ -212,24 +200,14 @@ def run_stressed(setup: ClosedLoopSetup, model, law, progress: Progress | None =
                                               zip(E1, u, F1, F2, F3, Nu, Na, Nb, Nc))
                     a_first = (Nu[2], Nu[3])
                 else:
-                    a1r, a1l = accel(qr, ql, wr, wl, ur, ul)
+                    qr, ql, wr, wl, a1r, a1l = rk4_step(form, cf, mi, hd, g, qr, ql, wr, wl, ur, ul, hs, h2, h6)
                     a_first = (a1r, a1l)
-                    br, bl = wr + h2 * a1r, wl + h2 * a1l
-                    a2r, a2l = accel(qr + h2 * wr, ql + h2 * wl, br, bl, ur, ul)
-                    cr_, cl_ = wr + h2 * a2r, wl + h2 * a2l
-                    a3r, a3l = accel(qr + h2 * br, ql + h2 * bl, cr_, cl_, ur, ul)
-                    dr, dl = wr + hs * a3r, wl + hs * a3l
-                    a4r, a4l = accel(qr + hs * cr_, ql + hs * cl_, dr, dl, ur, ul)
-                    qr += h6 * (wr + 2.0 * br + 2.0 * cr_ + dr)
-                    ql += h6 * (wl + 2.0 * bl + 2.0 * cl_ + dl)
-                    wr += h6 * (a1r + 2.0 * a2r + 2.0 * a3r + a4r)
-                    wl += h6 * (a1l + 2.0 * a2l + 2.0 * a3l + a4l)
                 if sub == 0:
                     a_start = a_first
             if elec:
-                a_end = accel(qr, ql, wr, wl, Rr * ir + Kr * wr, Rl * il + Kl * wl)
+                a_end = accel(form, cf, mi, hd, g, qr, ql, wr, wl, Rr * ir + Kr * wr, Rl * il + Kl * wl)
             else:
-                a_end = accel(qr, ql, wr, wl, ur, ul)
+                a_end = accel(form, cf, mi, hd, g, qr, ql, wr, wl, ur, ul)
             acc.append((a_start, a_end))
             if not (abs(wr) < DIVERGED_RATE_RAD_S and abs(wl) < DIVERGED_RATE_RAD_S):
                 completed, reason = False, "diverged"

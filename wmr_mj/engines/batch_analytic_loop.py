@@ -1,12 +1,13 @@
 """The tick loop of :mod:`wmr_mj.engines.batch_analytic`, compiled: every sample's law and RK4 in one numba call.
 
-Per control tick ``k`` and sample ``j``, exactly the operations of
-:class:`~wmr_mj.engines.analytic.AnalyticEngine` in the same order: the SQS law (eq. 26) ``V = v_ff +
-K (x_ref - x)`` summed left to right and clipped to the supply, recorded; then ``nsub`` RK4 substeps of
-eq. 19 (``q2'' = M_R^-1 (V - C_R(q2'))``, the voltage held) and the divergence check on the wheel rates.
-Only additions, subtractions, multiplications and comparisons of doubles, which numba (no fast-math, so no
-fused multiply-adds or reassociation) evaluates as IEEE 754 prescribes, as numpy and the scalar engine do:
-the wheel states and voltages are bit for bit the one-run engine's (``tests/test_campaign_fast_paths.py``).
+Per control tick ``k`` and sample ``j``, the functions of the one-run engine
+(:class:`~wmr_mj.engines.analytic.AnalyticEngine`), compiled: the SQS law (eq. 26) ``V = v_ff + K (x_ref - x)``
+clipped to the supply (:func:`controllers.linear_voltage.linear_voltage`), recorded; then the hold of the tick
+kernel (:func:`wmr_mj.engines.tick_kernel.hold`: ``nsub`` RK4 steps of eq. 19, ``q2'' = M_R^-1 (V - C_R(q2'))``)
+and the divergence check on the wheel rates. Only additions, subtractions, multiplications and comparisons of
+doubles, which numba (no fast-math, so no fused multiply-adds or reassociation) evaluates as IEEE 754
+prescribes, as numpy and the scalar engine do: the wheel states and voltages are bit for bit the one-run
+engine's (``tests/test_campaign_fast_paths.py``).
 
 A sample that diverged is frozen: its later rows are not written, and the post-processing never reads them
 (it masks the rows after the sample's last tick). The loop returns to Python every ``chunk_ticks`` ticks for
@@ -17,27 +18,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from wmr_mj.engines import compiled_linear
+from controllers.linear_voltage import linear_voltage
+from wmr_mj.engines import compiled_linear, tick_kernel
+from wmr_mj.engines.tick_kernel import hold
+from wmr_mj.model.scalar_model import CORRECTED
 
 __all__ = ["run_ticks", "chunk_metrics", "kernels", "warm", "ACC_KEYS"]
 
 
-def _accel(wr, wl, vr, vl, cc, ke, m00, m01, m10, m11):  # pragma: no cover - compiled (and inlined) below
-    """Wheel accelerations of eq. 19 at rates ``(wr, wl)`` under voltages ``(vr, vl)``, the scalar loop's
-    expressions in their order (``(vr - cr)`` is the same number in both rows)."""
-    dw = wr - wl
-    xr, xl = vr - (cc * wl * dw + ke * wr), vl - (-cc * wr * dw + ke * wl)
-    return m00 * xr + m01 * xl, m10 * xr + m11 * xl
-
-
 def _run_ticks(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state, alive, k_done, rec,
                minv, cc, ke, nsub, hs, h2, h6, diverged):  # pragma: no cover - compiled (the Python body is tested too)
-    m00, m01, m10, m11 = minv[0], minv[1], minv[2], minv[3]
+    mi = (minv[0], minv[1], minv[2], minv[3])
+    c = (cc, ke, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # the corrected model's C_R (padded: compiled tuple indices)
+    hd = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # level floor
     S = state.shape[1]
     k = k0
     while True:
         r = k - row0
-        qr_d, ql_d, wr_d, wl_d, ffr, ffl = ref[k, 0], ref[k, 1], ref[k, 2], ref[k, 3], ref[k, 4], ref[k, 5]
+        row = (ref[k, 0], ref[k, 1], ref[k, 2], ref[k, 3], ref[k, 4], ref[k, 5])
         any_alive = False
         if not resume:  # the law and the record of tick k (done before the last return when resuming)
             for j in range(S):
@@ -45,19 +43,8 @@ def _run_ticks(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state,
                     continue
                 any_alive = True
                 qr, ql, wr, wl = state[0, j], state[1, j], state[2, j], state[3, j]
-                e0, e1, e2, e3 = qr_d - qr, ql_d - ql, wr_d - wr, wl_d - wl
-                vr = ffr + K[j, 0] * e0 + K[j, 1] * e1 + K[j, 2] * e2 + K[j, 3] * e3
-                vl = ffl + K[j, 4] * e0 + K[j, 5] * e1 + K[j, 6] * e2 + K[j, 7] * e3
-                if saturated:  # np.minimum(np.maximum(v, -vmax), vmax), NaN kept
-                    lo, hi = -vmax[j], vmax[j]
-                    if vr < lo:
-                        vr = lo
-                    if vr > hi:
-                        vr = hi
-                    if vl < lo:
-                        vl = lo
-                    if vl > hi:
-                        vl = hi
+                gain = (K[j, 0], K[j, 1], K[j, 2], K[j, 3], K[j, 4], K[j, 5], K[j, 6], K[j, 7])
+                vr, vl = linear_voltage(row, gain, qr, ql, wr, wl, saturated, vmax[j])
                 rec[r, 0, j], rec[r, 1, j], rec[r, 2, j], rec[r, 3, j] = qr, ql, wr, wl
                 rec[r, 4, j], rec[r, 5, j] = vr, vl
             if k == n or not any_alive:
@@ -68,20 +55,8 @@ def _run_ticks(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state,
         for j in range(S):
             if not alive[j]:
                 continue
-            qr, ql, wr, wl = state[0, j], state[1, j], state[2, j], state[3, j]
-            vr, vl = rec[r, 4, j], rec[r, 5, j]
-            for _ in range(nsub):  # the four stages of the scalar loop, each q2'' = M_R^-1 (V - C_R(q2'))
-                a1r, a1l = _accel(wr, wl, vr, vl, cc, ke, m00, m01, m10, m11)
-                br, bl = wr + h2 * a1r, wl + h2 * a1l
-                a2r, a2l = _accel(br, bl, vr, vl, cc, ke, m00, m01, m10, m11)
-                cr_, cl_ = wr + h2 * a2r, wl + h2 * a2l
-                a3r, a3l = _accel(cr_, cl_, vr, vl, cc, ke, m00, m01, m10, m11)
-                dr, dl = wr + hs * a3r, wl + hs * a3l
-                a4r, a4l = _accel(dr, dl, vr, vl, cc, ke, m00, m01, m10, m11)
-                qr = qr + h6 * (wr + 2.0 * br + 2.0 * cr_ + dr)
-                ql = ql + h6 * (wl + 2.0 * bl + 2.0 * cl_ + dl)
-                wr = wr + h6 * (a1r + 2.0 * a2r + 2.0 * a3r + a4r)
-                wl = wl + h6 * (a1l + 2.0 * a2l + 2.0 * a3l + a4l)
+            qr, ql, wr, wl = hold(CORRECTED, c, mi, hd, hd, state[0, j], state[1, j], state[2, j], state[3, j],
+                                  rec[r, 4, j], rec[r, 5, j], nsub, hs, h2, h6)
             state[0, j], state[1, j], state[2, j], state[3, j] = qr, ql, wr, wl
             if not (abs(wr) < diverged and abs(wl) < diverged):
                 k_done[j] = k
@@ -146,8 +121,7 @@ def _chunk_metrics(first, row0, k_done, ex, ey, phi, phi_ref, tx, ty, t, rec, nk
 if compiled_linear.available():
     import numba
 
-    _accel = numba.njit(cache=True, nogil=True, inline="always")(_accel)
-    _kernel = numba.njit(cache=True, nogil=True)(_run_ticks)
+    _kernel = tick_kernel.compiled(_run_ticks, cache=True, nogil=True)
     _metrics_kernel = numba.njit(cache=True, nogil=True)(_chunk_metrics)
 else:  # pragma: no cover - numba is a dependency; WMR_MJ_NO_COMPILED=1 runs the same body in Python (slow)
     _kernel = _run_ticks

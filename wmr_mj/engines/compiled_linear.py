@@ -5,9 +5,9 @@ For a law ``V_k = sat(v0_k + G_k (x_ref,k - x_k))`` (:class:`controllers.LinearL
 libmujoco (``mj_step1``, ``mj_step2``, ``mj_step``) through C function pointers, on the ``mjModel*``/``mjData*``
 of the Python objects (``MjModel._address``, ``MjData._address``) and numpy views of ``sensordata`` and
 ``ctrl``. Per tick, exactly as the Python loop: ``mj_step1``; copy ``sensordata``; the divergence check; the
-encoder model (floor to the count grid, noise drawn before the run); the law, in the same order of floating-point
-operations as :meth:`controllers.TrackingController.voltage` (so the run is bit-identical to the Python loop,
-tested); ``mj_step2`` and ``mj_step`` for the rest of the hold; the check that MuJoCo did not reset a diverged
+encoder model (floor to the count grid, noise drawn before the run); the law,
+:func:`controllers.linear_voltage.linear_voltage` compiled (the function of
+:meth:`controllers.TrackingController.voltage`, so the run is bit-identical to the Python loop, tested); ``mj_step2`` and ``mj_step`` for the rest of the hold; the check that MuJoCo did not reset a diverged
 simulation (``mjData.time`` read at its offset, found once per process by writing known values).
 
 The loop runs in chunks of ticks, so Ctrl-C (handled between chunks) and the progress bar still work. Function
@@ -79,6 +79,9 @@ def _time_offset() -> int:
 
 
 if numba is not None:
+    from controllers.linear_voltage import linear_voltage
+
+    _linear_voltage = numba.njit(inline="always")(linear_voltage)  # the law's arithmetic, inlined
     _ptr = ir.IntType(8).as_pointer()
 
     @intrinsic
@@ -140,15 +143,10 @@ if numba is not None:
                 meas[k, 2] = wr
                 meas[k, 3] = wl
             g = 0 if single else k
-            e0 = ref[k, 0] - qr
-            e1 = ref[k, 1] - ql
-            e2 = ref[k, 2] - wr
-            e3 = ref[k, 3] - wl
-            vr = v0[k, 0] + gain[g, 0, 0] * e0 + gain[g, 0, 1] * e1 + gain[g, 0, 2] * e2 + gain[g, 0, 3] * e3
-            vl = v0[k, 1] + gain[g, 1, 0] * e0 + gain[g, 1, 1] * e1 + gain[g, 1, 2] * e2 + gain[g, 1, 3] * e3
-            if limited:
-                vr = vmax if vr > vmax else (-vmax if vr < -vmax else vr)
-                vl = vmax if vl > vmax else (-vmax if vl < -vmax else vl)
+            vr, vl = _linear_voltage((ref[k, 0], ref[k, 1], ref[k, 2], ref[k, 3], v0[k, 0], v0[k, 1]),
+                                     (gain[g, 0, 0], gain[g, 0, 1], gain[g, 0, 2], gain[g, 0, 3],
+                                      gain[g, 1, 0], gain[g, 1, 1], gain[g, 1, 2], gain[g, 1, 3]),
+                                     qr, ql, wr, wl, limited, vmax)
             volt[k, 0] = vr
             volt[k, 1] = vl
             if k == n:

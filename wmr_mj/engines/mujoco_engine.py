@@ -31,6 +31,7 @@ from wmr_mj.engines import compiled_linear
 from wmr_mj.engines.controller_driver import engine_law
 from wmr_mj.engines.run_extras import recorded_extras, run_extras
 from wmr_mj.engines.setup import ClosedLoopSetup
+from wmr_mj.engines.tick_kernel import quantise_voltage
 from wmr_mj.plant.compiled import Plant, plant_for
 from wmr_mj.plant.motors import motor_state_at
 from wmr_mj.plant.placement import init_delay_lines
@@ -92,6 +93,7 @@ class MujocoEngine:
         voltage = law.tick
         volt = np.zeros((n + 1, 2))
         res = setup.voltage_resolution_v           # PWM quantum of the commanded voltage, or None
+        vmax_q = setup.supply_voltage_v if setup.supply_voltage_v is not None else math.inf
         na = m.na                                  # dcmotor currents (activation states), when L > 0
         # the compiled loop runs linear laws on plants whose per-tick work it reproduces: no voltage quantum, no
         # motor states to record (MuJoCo's native delays act inside mj_step, so they need nothing of the loop)
@@ -153,9 +155,8 @@ class MujocoEngine:
                     meas[k] = (qr, ql, wr, wl)
                 # sensing (native delay: sensordata holds the encoders of sensing_delay_s ago) -> controller
                 vr, vl = voltage(k, float(qr), float(ql), float(wr), float(wl))
-                if res:                                # -> quantise
-                    vr = res * floor(vr / res + 0.5)
-                    vl = res * floor(vl / res + 0.5)
+                if res:                                # -> quantise, within the supply
+                    vr, vl = quantise_voltage(vr, res, vmax_q), quantise_voltage(vl, res, vmax_q)
                 volt[k, 0] = vr
                 volt[k, 1] = vl
                 if na:

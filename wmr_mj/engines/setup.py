@@ -129,6 +129,11 @@ class ClosedLoopSetup:
         return self.scenario.controller.get("voltage_resolution_v")
 
     @property
+    def supply_voltage_v(self) -> float | None:
+        """The amplifier's supply [V] (``[controller] supply_voltage_v``: MuJoCo's ``ctrlrange``), or None."""
+        return self.scenario.controller.get("supply_voltage_v")
+
+    @property
     def gravity_mps2(self) -> tuple[float, float, float]:
         """Gravity in the floor's frame [m/s^2] (``[terrain]`` slope)."""
         return gravity_vector(self.scenario.terrain)

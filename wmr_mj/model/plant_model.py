@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from wmr_mj.model.plant_params import PlantParams
+from wmr_mj.model.scalar_model import PLANT, c_r, slope_torque
 
 __all__ = ["PlantModel"]
 
@@ -158,38 +159,31 @@ class PlantModel:
             tau = tau + self.gravity_torque(phi)
         return np.linalg.solve(self.mass_matrix_torque, tau[..., None])[..., 0]
 
-    def scalar_C_R(self):
-        """A fast scalar ``(w_r, w_l) -> C_R`` [V] for simulation loops (no numpy per call)."""
+    def scalar_coefficients(self) -> tuple[int, tuple]:
+        """``(form, coefficients)`` of ``C_R`` for :func:`wmr_mj.model.scalar_model.c_r` (simulation loops)."""
         (j00, j01), (j10, j11) = self.J.tolist()
-        mx = self.coriolis_coefficient
         k1r, k1l = (float(x) for x in self.K_m1_NmV)
         k2r, k2l = (float(x) for x in self.K_m2_Nms)
+        return PLANT, (j00, j01, j10, j11, self.coriolis_coefficient, k2r, k2l, k1r, k1l)
 
-        def c_r(wr: float, wl: float) -> tuple[float, float]:
-            v = j00 * wr + j01 * wl
-            w = j10 * wr + j11 * wl
-            a, b = -mx * w * w, mx * v * w
-            return (j00 * a + j10 * b + k2r * wr) / k1r, (j01 * a + j11 * b + k2l * wl) / k1l
+    def scalar_C_R(self):
+        """A scalar ``(w_r, w_l) -> C_R`` [V] (no numpy per call): :func:`~wmr_mj.model.scalar_model.c_r`."""
+        form, c = self.scalar_coefficients()
+        return lambda wr, wl: c_r(form, c, wr, wl)
 
-        return c_r
-
-    def scalar_gravity(self):
-        """A fast scalar ``phi -> tau_g`` [N m] (None on a level floor)."""
+    def slope_coefficients(self) -> tuple | None:
+        """The coefficients of :func:`wmr_mj.model.scalar_model.slope_torque` (None on a level floor)."""
         gx, gy = (float(x) for x in self.gravity_plane_mps2)
         if gx == 0.0 and gy == 0.0:
             return None
         (j00, j01), (j10, j11) = self.J.tolist()
-        m = self.plant.mass_kg
         mx, my = (float(x) for x in self.plant.first_moment_kgm)
-        from math import cos, sin
+        return (gx, gy, self.plant.mass_kg, mx, my, j00, j01, j10, j11)
 
-        def tau_g(phi: float) -> tuple[float, float]:
-            c, s = cos(phi), sin(phi)
-            ex, ey = gx * c + gy * s, -gx * s + gy * c
-            qv, qw = m * ex, mx * ey - my * ex
-            return j00 * qv + j10 * qw, j01 * qv + j11 * qw
-
-        return tau_g
+    def scalar_gravity(self):
+        """A scalar ``phi -> tau_g`` [N m] (None on a level floor): :func:`~wmr_mj.model.scalar_model.slope_torque`."""
+        g = self.slope_coefficients()
+        return None if g is None else (lambda phi: slope_torque(g, phi))
 
     def kinetic_energy(self, q2dot: np.ndarray) -> np.ndarray:
         """``1/2 q2'^T M q2'`` [J]."""

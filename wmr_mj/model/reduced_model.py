@@ -33,6 +33,7 @@ import numpy as np
 
 from wmr_mj.errors import ConfigError
 from wmr_mj.model.params import RobotParams
+from wmr_mj.model.scalar_model import CORRECTED, PRINTED, c_r
 
 __all__ = ["ReducedModel", "VARIANTS"]
 
@@ -149,31 +150,20 @@ class ReducedModel:
         """Voltages ``M_R q2'' + C_R(q2')`` [V] that produce ``q2''`` at ``q2'`` exactly."""
         return np.asarray(q2ddot) @ self.M_R.T + self.C_R(q2dot)
 
-    def scalar_C_R(self):
-        """A fast scalar ``(w_r, w_l) -> C_R`` [V] for simulation loops (no numpy per call)."""
+    def scalar_coefficients(self) -> tuple[int, tuple]:
+        """``(form, coefficients)`` of ``C_R`` for :func:`wmr_mj.model.scalar_model.c_r` (simulation loops)."""
         p = self.params
-        ke = self.back_emf_damping
         km1 = p.K_m1_NmV
         if self.variant == "corrected":
-            cc = self.coriolis_coefficient / km1
-
-            def c_r(wr: float, wl: float) -> tuple[float, float]:
-                dw = wr - wl
-                return cc * wl * dw + ke * wr, -cc * wr * dw + ke * wl
-
-            return c_r
+            return CORRECTED, (self.coriolis_coefficient / km1, self.back_emf_damping)
         h3 = p.h**3
-        a = 0.5 * p.K_r_kgm * p.r_m * h3 / km1
-        kb = p.K_r_kgm * h3 * p.b_m / km1
-        t3 = 2.0 * p.m_kg * h3 * p.b_m * p.d_m / km1
+        return PRINTED, (0.5 * p.K_r_kgm * p.r_m * h3 / km1, p.K_r_kgm * h3 * p.b_m / km1,
+                         2.0 * p.m_kg * h3 * p.b_m * p.d_m / km1)
 
-        def c_p(wr: float, wl: float) -> tuple[float, float]:
-            dw = wr - wl
-            t1 = a * dw * dw * dw
-            t2 = kb * (wr * wr - wl * wl)
-            return t1 - t2 + t3 * wl * dw, t1 + t2 - t3 * wr * dw
-
-        return c_p
+    def scalar_C_R(self):
+        """A scalar ``(w_r, w_l) -> C_R`` [V] (no numpy per call): :func:`~wmr_mj.model.scalar_model.c_r`."""
+        form, c = self.scalar_coefficients()
+        return lambda wr, wl: c_r(form, c, wr, wl)
 
     def kinetic_energy(self, q2dot: np.ndarray) -> np.ndarray:
         """Kinetic energy ``1/2 q2'^T M q2'`` [J] of the whole robot (torque-level ``M``)."""

@@ -233,6 +233,43 @@ def test_voltage_resolution_quantises_every_command():
         assert ts.completed and np.max(ts.dist_m) < 1e-3
 
 
+def test_voltage_quantum_stays_within_the_supply_by_hand():
+    """Half up to the quantum, and a command the quantum rounds beyond the supply gets the largest multiple of
+    the quantum within it (47.0 V / 0.3 V: 47.1 -> 46.8 = 156 x 0.3)."""
+    import math
+
+    from wmr_mj.engines.tick_kernel import quantise_voltage as q
+
+    assert q(47.0, 0.3, 47.0) == pytest.approx(46.8, abs=1e-12) and q(47.0, 0.3, 47.0) <= 47.0
+    assert q(-47.0, 0.3, 47.0) == -q(47.0, 0.3, 47.0)
+    assert q(47.0, 0.3, math.inf) == pytest.approx(47.1, abs=1e-12)       # no supply: plain rounding
+    assert q(10.04, 0.3, 47.0) == pytest.approx(9.9, abs=1e-12)
+    assert q(0.15, 0.3, 47.0) == pytest.approx(0.3) and q(-0.15, 0.3, 47.0) == 0.0  # half up
+    # 0.01 x 4530 rounds to 45.300000000000004 > 45.3: one quantum lower
+    assert 0.01 * 4530 > 45.3 and q(46.0, 0.01, 45.3) == pytest.approx(45.29, abs=1e-12)
+    assert q(46.0, 0.01, 45.3) <= 45.3
+
+
+def test_voltage_quantum_beyond_the_supply_is_the_same_applied_voltage_on_both_engines():
+    """A 47.0 V supply and a 0.3 V quantum, saturated from the start (0.2 m off the path): the saturated
+    command 47.0 V is quantised to 46.8 V on both engines (not 47.1 V, which MuJoCo's ctrlrange would clip to
+    47.0 V while the analytic engine applied 47.1 V), so the engines agree as on any other run: wheel rates to
+    6e-4 rad/s of 6.8 (with 47.1 V against 47.0 V: 9.7e-3) and the path of S to 9e-6 m (3.3e-4 m)."""
+    sc = load_scenario("paper_circle").with_overrides(
+        simulation={"duration_s": 0.5, "initial_offset_y_m": 0.2},
+        controller={"supply_voltage_v": 47.0, "voltage_resolution_v": 0.3})
+    st = _setup(sc)
+    a, m = get_engine("analytic").run(st), get_engine("mujoco").run(st)
+    for ts in (a, m):
+        assert np.max(np.abs(ts.voltage)) <= 47.0, ts.engine
+        assert np.max(ts.voltage) == pytest.approx(46.8, abs=1e-12), ts.engine
+        steps = ts.voltage / 0.3
+        assert np.max(np.abs(steps - np.round(steps))) < 1e-9, ts.engine
+    assert np.array_equal(a.voltage[0], m.voltage[0])                    # the same first command
+    assert np.max(np.abs(a.q2dot - m.q2dot)) < 2e-3
+    assert np.max(np.hypot(*(a.pose[:, :2] - m.pose[:, :2]).T)) < 5e-5
+
+
 # ------------------------------------------------------------------ ground (MuJoCo only)
 def test_ice_strip_slips_only_while_on_it():
     """A strip of mu = 0.02 across the tight end of the ellipse: at 4 kHz (the paper's gains survive a

@@ -5,7 +5,9 @@ Same interface and time series as :mod:`wmr_mj.engines.analytic`. Per control ti
 1. read the encoders from ``sensordata`` (``jointpos``/``jointvel`` of the wheels; with
    ``[mujoco] encoder_*`` quantised and noisy, noise drawn before the run);
 2. ``V_k = law.tick(k, ...)``, the controller through :func:`~wmr_mj.engines.controller_driver.engine_law`
-   (the pose sensor, if any, in between), written to ``ctrl`` and held (zero-order hold) over
+   (the pose sensor, if any, in between), with ``[controller] voltage_resolution_v`` rounded to the quantum
+   within the supply (:func:`~wmr_mj.engines.tick_kernel.quantise_voltage`, as the analytic engine), written to
+   ``ctrl`` and held (zero-order hold) over
    ``setup.substeps`` physics steps by one ``mj_step(m, d, nstep)`` call; the motor law
    ``tau = K_m1 V - K_m2 theta'`` (eq. 18) is the native actuator, so no Python runs per physics step.
 

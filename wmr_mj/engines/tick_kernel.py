@@ -70,9 +70,10 @@ def quantise_voltage(v, res, vmax):
     quantum rounds beyond the supply gets the largest multiple of ``res`` within it (``vmax = inf``: no supply)."""
     q = res * math.floor(v / res + 0.5)
     if q > vmax or q < -vmax:
-        top = res * math.floor(vmax / res)
-        if top > vmax:  # vmax / res rounded up to a whole number
-            top -= res
+        m = math.floor(vmax / res)
+        top = res * m
+        if top > vmax:  # vmax / res or res m rounded up (e.g. 0.01 4530 = 45.300000000000004 > 45.3)
+            top = res * (m - 1)
         q = top if q > 0.0 else -top
     return q
 

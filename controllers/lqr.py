@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from .interface import Controller, ControllerContext, LinearLaw, Measurement
+from .linear_voltage import linear_voltage
 from .sampled import sampled_spectral_radius
 
 __all__ = ["GainScheduledLQR", "lqr_gain", "bryson_weights", "LQR_DEFAULTS"]
@@ -81,17 +82,9 @@ class GainScheduledLQR(Controller):
         self._vmax = context.supply_voltage_v
 
     def voltage(self, m: Measurement) -> tuple[float, float]:
-        k = m.k
-        qr_d, ql_d, wr_d, wl_d, ffr, ffl = self._ref[k].tolist()
-        k00, k01, k02, k03, k10, k11, k12, k13 = self._g[k].tolist()
-        e0, e1, e2, e3 = qr_d - m.q_r_rad, ql_d - m.q_l_rad, wr_d - m.w_r_rad_s, wl_d - m.w_l_rad_s
-        vr = ffr + k00 * e0 + k01 * e1 + k02 * e2 + k03 * e3
-        vl = ffl + k10 * e0 + k11 * e1 + k12 * e2 + k13 * e3
-        vmax = self._vmax
-        if vmax is not None:
-            vr = vmax if vr > vmax else (-vmax if vr < -vmax else vr)
-            vl = vmax if vl > vmax else (-vmax if vl < -vmax else vl)
-        return vr, vl
+        k, vmax = m.k, self._vmax
+        return linear_voltage(self._ref[k].tolist(), self._g[k].tolist(), m.q_r_rad, m.q_l_rad, m.w_r_rad_s,
+                              m.w_l_rad_s, vmax is not None, 0.0 if vmax is None else vmax)
 
     def linear_law(self) -> LinearLaw:
         c = self.context

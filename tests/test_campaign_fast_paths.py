@@ -24,6 +24,7 @@ from wmr_mj.engines.analytic import AnalyticEngine
 from wmr_mj.engines.metrics import run_metrics
 from wmr_mj.engines.mujoco_engine import MujocoEngine
 from wmr_mj.engines.setup import build_closed_loop
+from wmr_mj.engines.tick_kernel import run_linear as tick_run_linear
 from wmr_mj.plant import plant_for
 from wmr_mj.scenario import apply_overrides, load_scenario
 
@@ -63,6 +64,40 @@ def test_compiled_loop_is_the_python_loop_bit_for_bit(name, sets):
     a, b = run_metrics(ref, 0.0), run_metrics(fast, 0.0)
     assert a == b
     if name == "paper_circle" and "simulation.control_period_s=0.002" in sets:
+        assert not ref.completed and len(ref) < setup.n_ticks  # the case really diverges
+
+
+@pytest.mark.parametrize("name,sets", [
+    ("paper_circle", ["simulation.duration_s=5.0"]),                       # 10000 ticks: two chunks of the loop
+    ("paper_circle", ["controller.supply_voltage_v=12", "simulation.initial_offset_y_m=0.1"]),  # saturated
+    ("paper_circle", ["model.variant=\"paper_as_printed\"", "simulation.physics_timestep_s=0.00025"]),
+    ("circle_unequal_wheels", []),                                         # the plant's C_R (PlantModel)
+    ("paper_circle", ["sensors.pose=\"odometry\""]),                      # the sensor replayed after the loop
+    ("paper_circle", ["simulation.control_period_s=0.002", "simulation.physics_timestep_s=0.0005"]),  # diverges
+], ids=["circle-two-chunks", "saturated", "printed-2-substeps", "unequal-wheels", "odometry", "diverging"])
+def test_analytic_compiled_loop_is_the_python_loop_bit_for_bit(name, sets, monkeypatch):
+    """The one-run analytic engine runs an SQS law in the compiled tick loop (one sample): every array, the
+    extras and the metrics are those of its Python loop, for every form of C_R."""
+    from wmr_mj.engines import analytic
+
+    if not compiled_linear.available():
+        pytest.skip("numba is not installed")
+    calls = []
+    monkeypatch.setattr(analytic, "run_linear", lambda *a, **k: calls.append(1) or tick_run_linear(*a, **k))
+    setup = build_closed_loop(_scenario(name, sets), emit_warnings=False)
+    ref = AnalyticEngine(compiled=False).run(setup)
+    assert not calls
+    fast = AnalyticEngine().run(setup)
+    assert calls == [1]
+    assert fast.completed == ref.completed and fast.info.get("stop_reason") == ref.info.get("stop_reason")
+    for f in FIELDS:
+        assert np.array_equal(getattr(fast, f), getattr(ref, f)), f
+    assert sorted(fast.info) == sorted(ref.info)
+    for k, v in ref.info.items():
+        if isinstance(v, np.ndarray):
+            assert np.array_equal(fast.info[k], v), k
+    assert run_metrics(ref, 0.0) == run_metrics(fast, 0.0)
+    if "simulation.control_period_s=0.002" in sets:
         assert not ref.completed and len(ref) < setup.n_ticks  # the case really diverges
 
 
@@ -192,13 +227,13 @@ def _kernel_inputs(S=2, n=3, chunk=8, vmax=np.inf):
     state = np.zeros((4, S))
     return dict(k0=0, resume=False, n=n, row0=0, chunk_ticks=chunk, ref=ref, K=K, vmax=np.full(S, float(vmax)),
                 saturated=bool(np.isfinite(vmax)), state=state, alive=np.ones(S, bool), k_done=np.full(S, n),
-                rec=np.full((chunk + 1, 6, S), np.nan), minv=np.array([1.0, 0.0, 0.0, 1.0]), cc=0.0, ke=0.0, nsub=1,
+                rec=np.full((chunk + 1, 6, S), np.nan), minv=np.array([1.0, 0.0, 0.0, 1.0]), form=0, coef=np.zeros(9), nsub=1,
                 hs=1e-3, h2=5e-4, h6=1e-3 / 6.0, diverged=100.0)
 
 
 @pytest.mark.parametrize("python", [False, True], ids=["compiled", "python"])
 def test_batch_kernel_law_clips_both_sides_and_records_each_tick(python):
-    from wmr_mj.engines.batch_analytic_loop import run_ticks
+    from wmr_mj.engines.tick_kernel import run_ticks
 
     a = _kernel_inputs(vmax=5.0)
     a["minv"] = np.array([1.0, 0.5, 0.25, 1.0])          # an asymmetric M_R^-1 [rad/(s^2 V)]: the order of its entries
@@ -220,7 +255,7 @@ def test_batch_kernel_law_clips_both_sides_and_records_each_tick(python):
 
 @pytest.mark.parametrize("python", [False, True], ids=["compiled", "python"])
 def test_batch_kernel_one_wheel_diverging_stops_the_sample_and_all_stopped_ends_the_loop(python):
-    from wmr_mj.engines.batch_analytic_loop import run_ticks
+    from wmr_mj.engines.tick_kernel import run_ticks
 
     a = _kernel_inputs(n=50)
     a["state"][2] = [99.0, 97.5]     # the right wheels just under the 100 rad/s bound, the left ones at rest
@@ -232,7 +267,7 @@ def test_batch_kernel_one_wheel_diverging_stops_the_sample_and_all_stopped_ends_
 
 @pytest.mark.parametrize("python", [False, True], ids=["compiled", "python"])
 def test_batch_kernel_returns_at_a_full_chunk_and_resumes_with_the_integration(python):
-    from wmr_mj.engines.batch_analytic_loop import run_ticks
+    from wmr_mj.engines.tick_kernel import run_ticks
 
     full = _kernel_inputs(n=10, chunk=16)
     full["ref"][:, 4] = np.linspace(1.0, 2.0, 11)
@@ -253,14 +288,14 @@ def test_batch_kernel_returns_at_a_full_chunk_and_resumes_with_the_integration(p
 
 
 def test_batch_kernels_are_compiled_release_the_gil_and_warm_compiles_what_a_batch_uses():
-    from wmr_mj.engines import batch_analytic_loop as bl
+    from wmr_mj.engines import batch_analytic_loop as bl, tick_kernel
 
     if not compiled_linear.available():
         pytest.skip("numba is not installed")
     assert bl.warm() is True
     loop, metrics = bl.kernels(False)
-    assert loop is not bl._run_ticks and metrics is not bl._chunk_metrics
-    assert bl.kernels(True) == (bl._run_ticks, bl._chunk_metrics)
+    assert loop is not tick_kernel._run_ticks and metrics is not bl._chunk_metrics
+    assert bl.kernels(True) == (tick_kernel._run_ticks, bl._chunk_metrics)
     assert loop.targetoptions["nogil"] and metrics.targetoptions["nogil"]  # workers' event loops run beside them
     # cached on disk: a worker loads them instead of compiling (numba's NullCache when cache=False)
     assert type(loop._cache).__name__ != "NullCache" and type(metrics._cache).__name__ != "NullCache"

@@ -2,7 +2,9 @@
 
 Per control period the voltage is held (zero-order hold) and the wheel states
 ``(q2, q2')`` advance by classical RK4 over ``control_period / physics_timestep`` substeps
-(:func:`wmr_mj.engines.tick_kernel.hold`, the function the campaign batch runs compiled).
+(:func:`wmr_mj.engines.tick_kernel.hold`). A linear law with one gain (SQS) runs in the compiled tick
+loop of the campaign batch, one sample (:func:`wmr_mj.engines.tick_kernel.run_linear`: the same functions,
+bit for bit the Python loop, which ``AnalyticEngine(compiled=False)`` runs), any other law in the Python loop.
 ``C_R`` depends on ``q2'`` only, so the wheel loop does not need the pose: the pose is
 integrated after the loop, vectorised, and exactly in the heading
 (``phi = phi_0 + h ((theta_r - theta_l) - (theta_r0 - theta_l0))``) and by cubic Hermite
@@ -19,7 +21,7 @@ import numpy as np
 
 from wmr_mj.engines.controller_driver import engine_law
 from wmr_mj.engines.run_extras import recorded_extras, run_extras
-from wmr_mj.engines.tick_kernel import LEVEL, hold
+from wmr_mj.engines.tick_kernel import LEVEL, hold, run_linear
 from wmr_mj.engines.setup import ClosedLoopSetup
 from wmr_mj.model.kinematics import axle_from_com, twist_from_wheel_rates
 from wmr_mj.engines.timeseries import TimeSeries
@@ -126,10 +128,19 @@ def integrate_pose(setup: ClosedLoopSetup, q2: np.ndarray, q2dot: np.ndarray, ac
     return out
 
 
+def _compiled() -> bool:
+    from wmr_mj.engines import compiled_linear  # numba: loaded for the first compiled run
+
+    return compiled_linear.available()
+
+
 class AnalyticEngine:
     """Closed loop of the reduced model; see the module docstring."""
 
     name = "analytic"
+
+    def __init__(self, compiled: bool | None = None):
+        self.compiled = compiled  # None: compiled when the law is linear with one gain and numba is there
 
     def run(self, setup: ClosedLoopSetup, progress: Progress | None = None) -> TimeSeries:
         check_analytic(setup)
@@ -151,6 +162,11 @@ class AnalyticEngine:
         h2, h6 = 0.5 * hs, hs / 6.0
         qr, ql = (float(x) for x in setup.initial_q2)
         wr, wl = (float(x) for x in setup.initial_q2dot)
+        lin = law.linear
+        if tracker is None and lin is not None and len(lin.gain) == 1 and self.compiled is not False and _compiled():
+            rows, completed, reason = run_linear(lin, form, c, mi, (qr, ql), (wr, wl), n, nsub, hs,
+                                                 DIVERGED_RATE_RAD_S, progress)
+            return self._series(setup, model, law, rows, completed, reason, progress)
         # per tick (q_r, q_l, w_r, w_l, V_r, V_l), six doubles appended to one flat array (48 bytes a
         # tick, no Python objects kept); viewed as an (n, 6) array after the loop
         rec = array.array("d")
@@ -177,12 +193,18 @@ class AnalyticEngine:
         except KeyboardInterrupt:
             completed, reason = False, "interrupted"
             k_done = max(k_written, 0)
-        if progress is not None:
-            progress(1.0)
         flat = np.frombuffer(rec, dtype=float) if len(rec) else np.zeros(0)
         rows = flat[: 6 * (len(flat) // 6)].reshape(-1, 6)[: k_done + 1]
         if len(rows) < len(flat) // 6:  # a stopped run: its rows only, not the buffer's (a full run's are a view)
             rows = rows.copy()
+        return self._series(setup, model, law, rows, completed, reason, progress)
+
+    def _series(self, setup: ClosedLoopSetup, model, law, rows: np.ndarray, completed: bool, reason: str,
+                progress: Progress | None) -> TimeSeries:
+        """The time series of the plain loop's rows ``(q_r, q_l, w_r, w_l, V_r, V_l)``: pose, extras, metrics."""
+        if progress is not None:
+            progress(1.0)
+        Minv = np.linalg.inv(model.M_R)
         q2, q2dot, volt = rows[:, 0:2], rows[:, 2:4], rows[:, 4:6]
         m = len(rows)
         acc_start = (volt[:-1] - model.C_R(q2dot[:-1])) @ Minv.T

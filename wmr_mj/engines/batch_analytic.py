@@ -2,8 +2,8 @@
 
 :class:`~wmr_mj.engines.analytic.AnalyticEngine` runs one sample in a scalar Python loop (RK4 on
 eq. 19 with the voltage held over each control period). Here the same loop runs over ticks and samples
-in one compiled call (:mod:`wmr_mj.engines.batch_analytic_loop`, numba), with the operations of the scalar
-loop in the same order, so every sample's wheel states and voltages are bit for bit those of the one-run
+in one compiled call (:func:`wmr_mj.engines.tick_kernel.run_ticks`, numba), the functions of the scalar
+loop compiled, so every sample's wheel states and voltages are bit for bit those of the one-run
 engine. The samples of one batch share the reference, the feedforward, the robot and the timing; each has
 its own gain ``K``, supply limit and start pose (the factors of gain, saturation and offset studies).
 
@@ -29,7 +29,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from wmr_mj.engines.base import DIVERGED_RATE_RAD_S
-from wmr_mj.engines.batch_analytic_loop import ACC_KEYS, chunk_metrics, run_ticks
+from wmr_mj.engines.batch_analytic_loop import ACC_KEYS, chunk_metrics
+from wmr_mj.engines.tick_kernel import run_ticks
 
 _I = {k: i for i, k in enumerate(ACC_KEYS)}
 from wmr_mj.engines.setup import ClosedLoopSetup
@@ -169,9 +170,9 @@ def run_batch(setups: list[ClosedLoopSetup], full: bool = False, path_points: in
     model = s0.model
     Minv = np.linalg.inv(model.M_R)
     m00, m01, m10, m11 = (float(x) for x in Minv.ravel())
-    p = model.params
-    km1 = p.K_m1_NmV
-    cc, ke = model.coriolis_coefficient / km1, model.back_emf_damping
+    form, c = model.scalar_coefficients()  # the corrected model (supports)
+    coef = np.zeros(9)
+    coef[: len(c)] = c
     nsub = s0.substeps
     hs = s0.control_period_s / nsub
     h2, h6 = 0.5 * hs, hs / 6.0
@@ -194,7 +195,7 @@ def run_batch(setups: list[ClosedLoopSetup], full: bool = False, path_points: in
     with np.errstate(all="ignore"):
         while True:
             k, done = run_ticks(k, resume, n, row0, chunk_ticks, ref, Ks, vmax, saturated, state, alive, k_done, rec,
-                                minv, cc, ke, nsub, hs, h2, h6, DIVERGED_RATE_RAD_S, python=python)
+                                minv, form, coef, nsub, hs, h2, h6, DIVERGED_RATE_RAD_S, python=python)
             post.chunk(rec[: k - row0 + 1], row0, k_done)
             if done:
                 break

@@ -1,67 +1,22 @@
-"""The tick loop of :mod:`wmr_mj.engines.batch_analytic`, compiled: every sample's law and RK4 in one numba call.
+"""The compiled loops of :mod:`wmr_mj.engines.batch_analytic`: the tick loop and the metrics of each chunk.
 
-Per control tick ``k`` and sample ``j``, the functions of the one-run engine
-(:class:`~wmr_mj.engines.analytic.AnalyticEngine`), compiled: the SQS law (eq. 26) ``V = v_ff + K (x_ref - x)``
-clipped to the supply (:func:`controllers.linear_voltage.linear_voltage`), recorded; then the hold of the tick
-kernel (:func:`wmr_mj.engines.tick_kernel.hold`: ``nsub`` RK4 steps of eq. 19, ``q2'' = M_R^-1 (V - C_R(q2'))``)
-and the divergence check on the wheel rates. Only additions, subtractions, multiplications and comparisons of
-doubles, which numba (no fast-math, so no fused multiply-adds or reassociation) evaluates as IEEE 754
-prescribes, as numpy and the scalar engine do: the wheel states and voltages are bit for bit the one-run
-engine's (``tests/test_campaign_fast_paths.py``).
-
-A sample that diverged is frozen: its later rows are not written, and the post-processing never reads them
-(it masks the rows after the sample's last tick). The loop returns to Python every ``chunk_ticks`` ticks for
-the pose and the metrics of the chunk.
+The tick loop is :func:`wmr_mj.engines.tick_kernel.run_ticks` (every sample's law and RK4 in one numba call,
+bit for bit the one-run engine's, ``tests/test_campaign_fast_paths.py``); it returns to Python every
+``chunk_ticks`` ticks for the pose and the metrics of the chunk, which :func:`chunk_metrics` accumulates per
+sample in tick order. A sample that diverged is frozen: its later rows are not written, and the
+post-processing never reads them (it masks the rows after the sample's last tick). :func:`warm` loads both
+kernels in a campaign worker.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from controllers.linear_voltage import linear_voltage
 from wmr_mj.engines import compiled_linear, tick_kernel
-from wmr_mj.engines.tick_kernel import hold
+from wmr_mj.engines.tick_kernel import run_ticks
 from wmr_mj.model.scalar_model import CORRECTED
 
-__all__ = ["run_ticks", "chunk_metrics", "kernels", "warm", "ACC_KEYS"]
-
-
-def _run_ticks(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state, alive, k_done, rec,
-               minv, cc, ke, nsub, hs, h2, h6, diverged):  # pragma: no cover - compiled (the Python body is tested too)
-    mi = (minv[0], minv[1], minv[2], minv[3])
-    c = (cc, ke, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # the corrected model's C_R (padded: compiled tuple indices)
-    hd = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # level floor
-    S = state.shape[1]
-    k = k0
-    while True:
-        r = k - row0
-        row = (ref[k, 0], ref[k, 1], ref[k, 2], ref[k, 3], ref[k, 4], ref[k, 5])
-        any_alive = False
-        if not resume:  # the law and the record of tick k (done before the last return when resuming)
-            for j in range(S):
-                if not alive[j]:  # its rows after its last tick are never read
-                    continue
-                any_alive = True
-                qr, ql, wr, wl = state[0, j], state[1, j], state[2, j], state[3, j]
-                gain = (K[j, 0], K[j, 1], K[j, 2], K[j, 3], K[j, 4], K[j, 5], K[j, 6], K[j, 7])
-                vr, vl = linear_voltage(row, gain, qr, ql, wr, wl, saturated, vmax[j])
-                rec[r, 0, j], rec[r, 1, j], rec[r, 2, j], rec[r, 3, j] = qr, ql, wr, wl
-                rec[r, 4, j], rec[r, 5, j] = vr, vl
-            if k == n or not any_alive:
-                return k, True
-            if r == chunk_ticks:
-                return k, False
-        resume = False
-        for j in range(S):
-            if not alive[j]:
-                continue
-            qr, ql, wr, wl = hold(CORRECTED, c, mi, hd, hd, state[0, j], state[1, j], state[2, j], state[3, j],
-                                  rec[r, 4, j], rec[r, 5, j], nsub, hs, h2, h6)
-            state[0, j], state[1, j], state[2, j], state[3, j] = qr, ql, wr, wl
-            if not (abs(wr) < diverged and abs(wl) < diverged):
-                k_done[j] = k
-                alive[j] = False
-        k += 1
+__all__ = ["chunk_metrics", "kernels", "warm", "ACC_KEYS"]
 
 
 #: Rows of the accumulator of :func:`chunk_metrics`, per sample.
@@ -121,54 +76,15 @@ def _chunk_metrics(first, row0, k_done, ex, ey, phi, phi_ref, tx, ty, t, rec, nk
 if compiled_linear.available():
     import numba
 
-    _kernel = tick_kernel.compiled(_run_ticks, cache=True, nogil=True)
     _metrics_kernel = numba.njit(cache=True, nogil=True)(_chunk_metrics)
 else:  # pragma: no cover - numba is a dependency; WMR_MJ_NO_COMPILED=1 runs the same body in Python (slow)
-    _kernel = _run_ticks
     _metrics_kernel = _chunk_metrics
 
 
 def kernels(python: bool) -> tuple:
-    """``(tick loop, chunk metrics)``: the compiled functions, or with ``python`` their Python bodies."""
-    return (_run_ticks, _chunk_metrics) if python else (_kernel, _metrics_kernel)
-
-
-def run_ticks(k0: int, resume: bool, n: int, row0: int, chunk_ticks: int, ref: np.ndarray, K: np.ndarray,
-              vmax: np.ndarray, saturated: bool, state: np.ndarray, alive: np.ndarray, k_done: np.ndarray,
-              rec: np.ndarray, minv: np.ndarray, cc: float, ke: float, nsub: int, hs: float, h2: float, h6: float,
-              diverged: float, python: bool) -> tuple[int, bool]:
-    """Run ticks from ``k0`` until tick ``n``, until no sample is alive, or until row ``chunk_ticks`` of ``rec``
-    (tick ``row0 + chunk_ticks``) is recorded; returns ``(k, done)``, the last tick recorded.
-
-    Parameters
-    ----------
-    k0, resume : int, bool
-        First tick; ``resume``: its law and record are in ``rec[k0 - row0]`` already (the call that returned
-        at a full chunk), only its integration is left.
-    ref : ndarray, shape (n + 1, 6)
-        Reference wheel angles [rad] and rates [rad/s] (right, left) and the feedforward voltages [V] per tick.
-    K : ndarray, shape (S, 8)
-        Each sample's gain, row-major ``K[0, :4], K[1, :4]`` [V/rad, V s/rad].
-    vmax : ndarray, shape (S,)
-        Supply limit per sample [V] (``inf``: none); used when ``saturated``.
-    state : ndarray, shape (4, S)
-        ``theta_r, theta_l`` [rad], ``theta_r', theta_l'`` [rad/s]; advanced in place.
-    alive, k_done : ndarray, shape (S,)
-        Samples still running, and each sample's last tick (set when it diverges); updated in place.
-    rec : ndarray, shape (chunk_ticks + 1, 6, S)
-        Record rows (tick minus ``row0``): wheel states and the two voltages.
-    minv : ndarray, shape (4,)
-        ``M_R^-1`` row-major [rad/(s^2 V)]; ``cc``, ``ke``: ``C_R``'s Coriolis and back-EMF coefficients.
-    nsub, hs, h2, h6 : int, float
-        RK4 substeps per tick and their step, half step and sixth [s].
-    diverged : float
-        Wheel rate beyond which a sample counts as diverged [rad/s].
-    python : bool
-        Run the uncompiled body (for tests).
-    """
-    k, done = kernels(python)[0](k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state, alive, k_done,
-                                 rec, minv, cc, ke, nsub, hs, h2, h6, diverged)
-    return int(k), bool(done)
+    """``(tick loop, chunk metrics)``: the compiled functions (the tick loop is
+    :func:`wmr_mj.engines.tick_kernel.run_ticks`'s), or with ``python`` their Python bodies."""
+    return (tick_kernel.loop(python), _chunk_metrics if python else _metrics_kernel)
 
 
 def chunk_metrics(first: int, row0: int, k_done: np.ndarray, ex: np.ndarray, ey: np.ndarray, phi: np.ndarray,
@@ -211,10 +127,10 @@ def warm() -> bool:
     tick of one sample. Returns whether the compiled kernels are in use."""
     rec = np.zeros((2, 6, 1))
     run_ticks(0, False, 0, 0, 1, np.zeros((1, 6)), np.zeros((1, 8)), np.full(1, np.inf), False, np.zeros((4, 1)),
-              np.ones(1, bool), np.zeros(1, np.int64), rec, np.zeros(4), 0.0, 0.0, 1, 1e-3, 5e-4, 1e-3 / 6.0, 1e6,
-              python=False)
+              np.ones(1, bool), np.zeros(1, np.int64), rec, np.zeros(4), CORRECTED, np.zeros(9), 1, 1e-3, 5e-4,
+              1e-3 / 6.0, 1e6, python=False)
     z = np.zeros((1, 1))
     chunk_metrics(0, 0, np.zeros(1, np.int64), z, z, z, np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), rec,
                   np.ones(2), np.ones(2), np.full(1, np.inf), np.zeros((len(ACC_KEYS), 1)), np.zeros((3, 1, 1)),
                   python=False)
-    return _kernel is not _run_ticks
+    return tick_kernel.loop(False) is not tick_kernel.loop(True)

@@ -24,10 +24,13 @@ from __future__ import annotations
 import math
 import types
 
+import numpy as np
+
 from controllers.linear_voltage import linear_voltage
 from wmr_mj.model.scalar_model import c_r, slope_torque
 
-__all__ = ["accel", "rk4_step", "hold", "quantise_voltage", "slope_terms", "LEVEL", "compiled"]
+__all__ = ["accel", "rk4_step", "hold", "quantise_voltage", "slope_terms", "LEVEL", "compiled", "run_ticks", "loop",
+           "run_linear"]
 
 #: ``(hd, g)`` of a level floor.
 LEVEL = ((0.0,) * 9, (0.0,) * 9)
@@ -113,3 +116,155 @@ def compiled(fn, **options):
 
 
 _COMPILED: dict = {}
+
+
+def _run_ticks(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state, alive, k_done, rec,
+               minv, form, coef, nsub, hs, h2, h6, diverged):  # pragma: no cover - compiled (the Python body is tested too)
+    mi = (minv[0], minv[1], minv[2], minv[3])
+    c = (coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6], coef[7], coef[8])
+    hd = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # level floor
+    S = state.shape[1]
+    k = k0
+    while True:
+        r = k - row0
+        row = (ref[k, 0], ref[k, 1], ref[k, 2], ref[k, 3], ref[k, 4], ref[k, 5])
+        any_alive = False
+        if not resume:  # the law and the record of tick k (done before the last return when resuming)
+            for j in range(S):
+                if not alive[j]:  # its rows after its last tick are never read
+                    continue
+                any_alive = True
+                qr, ql, wr, wl = state[0, j], state[1, j], state[2, j], state[3, j]
+                gain = (K[j, 0], K[j, 1], K[j, 2], K[j, 3], K[j, 4], K[j, 5], K[j, 6], K[j, 7])
+                vr, vl = linear_voltage(row, gain, qr, ql, wr, wl, saturated, vmax[j])
+                rec[r, 0, j], rec[r, 1, j], rec[r, 2, j], rec[r, 3, j] = qr, ql, wr, wl
+                rec[r, 4, j], rec[r, 5, j] = vr, vl
+            if k == n or not any_alive:
+                return k, True
+            if r == chunk_ticks:
+                return k, False
+        resume = False
+        for j in range(S):
+            if not alive[j]:
+                continue
+            qr, ql, wr, wl = hold(form, c, mi, hd, hd, state[0, j], state[1, j], state[2, j], state[3, j],
+                                  rec[r, 4, j], rec[r, 5, j], nsub, hs, h2, h6)
+            state[0, j], state[1, j], state[2, j], state[3, j] = qr, ql, wr, wl
+            if not (abs(wr) < diverged and abs(wl) < diverged):
+                k_done[j] = k
+                alive[j] = False
+        k += 1
+
+
+_LOOP: list = []
+
+
+def loop(python: bool):
+    """The tick loop of :func:`run_ticks`: compiled (once per process, cached on disk by numba), or with
+    ``python`` (or without numba, ``WMR_MJ_NO_COMPILED=1``) its Python body."""
+    from wmr_mj.engines import compiled_linear  # numba is loaded with the first compiled loop
+
+    if python or not compiled_linear.available():
+        return _run_ticks
+    if not _LOOP:
+        _LOOP.append(compiled(_run_ticks, cache=True, nogil=True))
+    return _LOOP[0]
+
+
+def run_ticks(k0: int, resume: bool, n: int, row0: int, chunk_ticks: int, ref: np.ndarray, K: np.ndarray,
+              vmax: np.ndarray, saturated: bool, state: np.ndarray, alive: np.ndarray, k_done: np.ndarray,
+              rec: np.ndarray, minv: np.ndarray, form: int, coef: np.ndarray, nsub: int, hs: float, h2: float,
+              h6: float, diverged: float, python: bool) -> tuple[int, bool]:
+    """Run ticks from ``k0`` until tick ``n``, until no sample is alive, or until row ``chunk_ticks`` of ``rec``
+    (tick ``row0 + chunk_ticks``) is recorded; returns ``(k, done)``, the last tick recorded.
+
+    Parameters
+    ----------
+    k0, resume : int, bool
+        First tick; ``resume``: its law and record are in ``rec[k0 - row0]`` already (the call that returned
+        at a full chunk), only its integration is left.
+    ref : ndarray, shape (n + 1, 6)
+        Reference wheel angles [rad] and rates [rad/s] (right, left) and the feedforward voltages [V] per tick.
+    K : ndarray, shape (S, 8)
+        Each sample's gain, row-major ``K[0, :4], K[1, :4]`` [V/rad, V s/rad].
+    vmax : ndarray, shape (S,)
+        Supply limit per sample [V] (``inf``: none); used when ``saturated``.
+    state : ndarray, shape (4, S)
+        ``theta_r, theta_l`` [rad], ``theta_r', theta_l'`` [rad/s]; advanced in place.
+    alive, k_done : ndarray, shape (S,)
+        Samples still running, and each sample's last tick (set when it diverges); updated in place.
+    rec : ndarray, shape (chunk_ticks + 1, 6, S)
+        Record rows (tick minus ``row0``): wheel states and the two voltages.
+    minv : ndarray, shape (4,)
+        ``M_R^-1`` row-major [rad/(s^2 V)].
+    form, coef : int, ndarray shape (9,)
+        ``C_R`` of the model (:func:`wmr_mj.model.scalar_model.c_r`), its coefficients padded with zeros.
+    nsub, hs, h2, h6 : int, float
+        RK4 substeps per tick and their step, half step and sixth [s].
+    diverged : float
+        Wheel rate beyond which a sample counts as diverged [rad/s].
+    python : bool
+        Run the uncompiled body (for tests).
+    """
+    k, done = loop(python)(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state, alive, k_done, rec,
+                           minv, form, coef, nsub, hs, h2, h6, diverged)
+    return int(k), bool(done)
+
+
+def run_linear(law, form: int, c: tuple, minv: tuple, q0: tuple, w0: tuple, n: int, nsub: int, hs: float,
+               diverged: float, progress=None, chunk_ticks: int = 8192, python: bool = False):
+    """One closed-loop run of a linear law with one gain by :func:`run_ticks` (one sample), in chunks of
+    ``chunk_ticks`` ticks (Ctrl-C and ``progress`` between them).
+
+    Parameters
+    ----------
+    law : controllers.LinearLaw
+        ``gain`` of shape (1, 2, 4).
+    form, c, minv : int, tuple, tuple
+        The model's ``C_R`` and ``M_R^-1`` (module docstring).
+    q0, w0 : (float, float)
+        Wheel angles [rad] and rates [rad/s] at tick 0.
+    n, nsub, hs : int, int, float
+        Control intervals, RK4 steps per interval and their step [s].
+    diverged : float
+        Wheel rate that stops the run [rad/s].
+
+    Returns
+    -------
+    rows : (m, 6) ndarray
+        ``(q_r, q_l, w_r, w_l, V_r, V_l)`` of the ticks that ran.
+    completed : bool
+    reason : str
+        ``""``, ``"diverged"`` or ``"interrupted"``.
+    """
+    ref = np.hstack([np.asarray(law.reference, float), np.asarray(law.v0, float)])
+    K = np.array(np.asarray(law.gain, float).reshape(1, 8))
+    limited = law.supply_voltage_v is not None
+    vmax = np.array([float(law.supply_voltage_v) if limited else np.inf])
+    state = np.array([[q0[0]], [q0[1]], [w0[0]], [w0[1]]], dtype=float)
+    alive, k_done = np.ones(1, bool), np.full(1, n)
+    coef = np.zeros(9)
+    coef[: len(c)] = c
+    rec = np.empty((chunk_ticks + 1, 6, 1))
+    mi = np.array(minv, dtype=float)
+    out = np.empty((n + 1, 6))
+    row0, k, resume, written, reason = 0, 0, False, -1, ""
+    try:
+        while True:
+            k, done = run_ticks(k, resume, n, row0, chunk_ticks, ref, K, vmax, limited, state, alive, k_done, rec,
+                                mi, form, coef, nsub, hs, 0.5 * hs, hs / 6.0, diverged, python)
+            last = min(k, int(k_done[0]))
+            out[written + 1: last + 1] = rec[written + 1 - row0: last + 1 - row0, :, 0]
+            written = last
+            if done:
+                break
+            rec[0] = rec[k - row0]
+            row0, resume = k, True
+            if progress is not None:
+                progress(k / n)
+    except KeyboardInterrupt:
+        reason = "interrupted"
+    if not reason and k_done[0] < n:
+        reason = "diverged"
+    m = written + 1
+    return (out if m == n + 1 else out[:m].copy()), not reason, reason

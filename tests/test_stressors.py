@@ -97,6 +97,17 @@ def test_smaller_left_wheel_turns_the_path_by_the_predicted_angle():
         assert np.max(np.abs(ts.q2 - ts.q2_ref)) < 1e-4       # the wheel feedback sees nothing of it
 
 
+def test_a_plant_robot_with_larger_wheels_rolls_the_pose_of_its_own_wheels():
+    """[plant.scale] r_m = 1.05 (equal wheels, the corrected model of the plant's robot): the analytic engine
+    integrates the pose of S with the plant's wheels, as MuJoCo rolls them; both engines' S agree to 1e-4 m
+    over 3 s (with the design's wheels in the pose the analytic S was 9.4 cm off)."""
+    sc = _circle(3.0, plant={"scale": {"r_m": 1.05}}, model={"variant": "corrected"})
+    a, m = _run(sc, "analytic"), _run(sc, "mujoco")
+    assert a.completed and m.completed
+    assert np.max(np.abs(a.q2 - m.q2)) < 1e-6
+    assert np.max(np.hypot(*(a.pose[:, :2] - m.pose[:, :2]).T)) < 1e-4
+
+
 def test_weaker_left_motor_needs_the_voltage_its_constants_predict():
     """Steady on the circle the left motor's voltage is (c + K_m2 w)/K_m1 of the plant's left motor."""
     from wmr_mj.model.plant_model import PlantModel

@@ -128,6 +128,18 @@ def integrate_pose(setup: ClosedLoopSetup, q2: np.ndarray, q2dot: np.ndarray, ac
     return out
 
 
+def _plant_twist(setup: ClosedLoopSetup, model):
+    """The plant's rolling kinematics ``(q2dot_r, q2dot_l) -> (v, omega)`` for the pose of S: the
+    :class:`PlantModel`'s, eq. 16 of the plant's robot when its wheels or track are not the design's, else
+    None (the design robot's)."""
+    if isinstance(model, PlantModel):
+        return model.twist
+    p, d = model.params, setup.params
+    if p.r_m == d.r_m and p.b_m == d.b_m:
+        return None
+    return lambda a, b: twist_from_wheel_rates(a, b, p)
+
+
 def _compiled() -> bool:
     from wmr_mj.engines import compiled_linear  # numba: loaded for the first compiled run
 
@@ -209,7 +221,7 @@ class AnalyticEngine:
         m = len(rows)
         acc_start = (volt[:-1] - model.C_R(q2dot[:-1])) @ Minv.T
         acc_end = (volt[:-1] - model.C_R(q2dot[1:])) @ Minv.T
-        twist = model.twist if isinstance(model, PlantModel) else None
+        twist = _plant_twist(setup, model)
         pose = integrate_pose(setup, q2, q2dot, acc_start, acc_end, twist)
         tk = setup.ticks
         info = {"stop_reason": reason} if reason else {}
@@ -235,7 +247,7 @@ class AnalyticEngine:
             progress(1.0)
         m = len(rows)
         q2, q2dot, volt = rows[:, 0:2], rows[:, 2:4], rows[:, 4:6]
-        twist = model.twist if isinstance(model, PlantModel) else None
+        twist = _plant_twist(setup, model)
         pose = integrate_pose(setup, q2, q2dot, acc[:, 0], acc[:, 1], twist)
         tk = setup.ticks
         info = {"motor_current_a": current}

@@ -99,12 +99,23 @@ def test_bad_lmi_options_are_config_errors(bad):
 
 
 # ------------------------------------------------------------------ plant boxes
+def test_the_nominal_robot_is_the_plant_of_the_nominal_perturbation():
+    from wmr_mj.model.plant_params import PlantParams
+
+    nom = PlantPerturbation().plant(PAPER_PARAMS)
+    assert nom == PlantParams.of(PAPER_PARAMS) and nom.nominal and nom.robot is PAPER_PARAMS
+    p = PlantPerturbation(motor_gain_factor=0.5, wheel_radius_factor=1.05).plant(PAPER_PARAMS)
+    assert not p.nominal and p.mechanically_nominal  # equal wheels and motors: the corrected eq. 17-19 of its robot
+    assert p.R_a_ohm == (2 * PAPER_PARAMS.R_a_ohm,) * 2 and p.wheel_radius_m == (1.05 * PAPER_PARAMS.r_m,) * 2
+    assert p.K_m1_NmV[0] == pytest.approx(0.5 * PAPER_PARAMS.K_m1_NmV, rel=1e-15)
+
+
 def test_payload_at_P_keeps_the_platform_COM_and_adds_its_mass():
-    q = PlantPerturbation(payload_kg=10.0).apply(PAPER_PARAMS)
+    q = PlantPerturbation(payload_kg=10.0).plant(PAPER_PARAMS).robot
     assert q.m_p_kg == pytest.approx(PAPER_PARAMS.m_p_kg + 10.0)
     assert q.delta_m == pytest.approx(PAPER_PARAMS.delta_m)
     assert q.I_p_kgm2 == pytest.approx(PAPER_PARAMS.I_p_kgm2)
-    off = PlantPerturbation(payload_kg=10.0, payload_x_m=0.0).apply(PAPER_PARAMS)  # on the axle
+    off = PlantPerturbation(payload_kg=10.0, payload_x_m=0.0).plant(PAPER_PARAMS).robot  # on the axle
     x_P = PAPER_PARAMS.d_m + PAPER_PARAMS.delta_m
     assert off.platform_com_ahead_of_axle_m == pytest.approx(PAPER_PARAMS.m_p_kg * x_P / off.m_p_kg)
     # yaw inertia about the axle grows by exactly the point mass's (it sits on the axle): 0
@@ -133,8 +144,8 @@ def test_every_robot_of_the_box_is_in_the_hull_of_the_vertex_models():
     for _ in range(6):
         vals = {k: float(rng.uniform(*iv)) for k, iv in box.intervals.items()}
         r = PlantPerturbation(**vals)
-        assert np.all((lifted_parameters(r.apply(PAPER_PARAMS)) >= th[:, 0] - 1e-12)
-                      & (lifted_parameters(r.apply(PAPER_PARAMS)) <= th[:, 1] + 1e-12))
+        assert np.all((lifted_parameters(r.plant(PAPER_PARAMS)) >= th[:, 0] - 1e-12)
+                      & (lifted_parameters(r.plant(PAPER_PARAMS)) <= th[:, 1] + 1e-12))
         wi = w[0] + rng.uniform() * (w[1] - w[0])   # a rate on an edge of the rate polygon
         Ai, Bi = grid_models(PAPER_PARAMS, [r], wi[None, :])
         x = np.concatenate([Ai.reshape(-1), Bi.reshape(-1)])

@@ -3,7 +3,8 @@
 A :class:`CornerRun` is one real robot (a :class:`~wmr_mj.design.plant_box.PlantPerturbation` of the
 design robot) driven by a fixed gain designed on the nominal robot: the reference, the feedforward
 (eq. 28) and the gain stay those of the nominal design; only the plant changes (the analytic engine's
-reduced model and MuJoCo's MJCF are built from the perturbed parameters). :func:`corner_set` is the
+reduced model and MuJoCo's MJCF are built from the plant parameters of the perturbed robot, the scenario's
+``[plant]``). :func:`corner_set` is the
 fixed set of such runs for a certified box -- every corner of the joint box, its centre, and one
 sample beyond each end of each per-parameter interval (the certified scale times ``OUTSIDE_FACTOR``) --
 meant to be handed to the campaign engine once it exists; :func:`run_corner` runs one on one engine.
@@ -29,8 +30,6 @@ from wmr_mj.design.plant_box import PARAMETERS, MIN_FACTOR, PlantPerturbation
 from wmr_mj.engines import get_engine
 from wmr_mj.engines.metrics import run_metrics
 from wmr_mj.engines.setup import ClosedLoopSetup, build_closed_loop
-from wmr_mj.model.plant_params import PlantParams
-from wmr_mj.model.reduced_model import ReducedModel
 
 __all__ = ["CornerRun", "corner_set", "gain_setup", "run_corner", "OUTSIDE_FACTOR", "HOLD_WHEEL_ERROR_RAD"]
 
@@ -130,13 +129,12 @@ def _head(ticks, n: int):
 
 def run_corner(setup: ClosedLoopSetup, run: CornerRun, engine: str) -> dict:
     """Run ``setup`` (from :func:`gain_setup`) on the perturbed robot of ``run``; metrics and verdict."""
-    robot = run.perturbation.apply(setup.scenario.robot)
     pp = setup.scenario.plant_params
     if pp is not None and not pp.nominal:
         raise ValueError("run_corner: the scenario already has a [plant] that differs from its robot")
     # the engines build their plant from the scenario's plant parameters: the perturbed robot is the plant
-    sc = dataclasses.replace(setup.scenario, robot=robot, plant_params=PlantParams.of(robot))
-    s = dataclasses.replace(setup, scenario=sc, model=ReducedModel(robot, setup.model.variant))
+    sc = dataclasses.replace(setup.scenario, plant_params=run.perturbation.plant(setup.scenario.robot))
+    s = dataclasses.replace(setup, scenario=sc)
     t0 = time.perf_counter()
     ts = get_engine(engine).run(s)
     m = run_metrics(ts, time.perf_counter() - t0)

@@ -1,23 +1,26 @@
 """Boxes of plant parameters around the design robot: payload, yaw inertia, motor gain, wheel radius.
 
-The controller is designed on the nominal robot (``[robot]``); the real robot differs by a
-:class:`PlantPerturbation` of its :class:`~wmr_mj.model.params.RobotParams`:
+The controller is designed on the nominal robot (``[robot]``); a real robot of a box is a
+:class:`PlantPerturbation`, whose :meth:`~PlantPerturbation.plant` is its
+:class:`~wmr_mj.model.plant_params.PlantParams` -- the plant-parameter model of ``[plant]`` scenarios, with the
+design robot as the special case ``PlantPerturbation().plant(p) == PlantParams.of(p)``:
 
 * ``payload_kg`` -- a point mass on the chassis at ``payload_x_m`` ahead of the axle (default: at the
-  platform COM P, ``d + Delta``) with its own yaw inertia ``payload_yaw_inertia_kgm2`` (default 0). The
-  platform's mass, COM and yaw inertia change consistently: ``m_p' = m_p + m_L``,
-  ``x_P' = (m_p x_P + m_L x_L) / m_p'``, ``I_p' = I_p + m_p (x_P - x_P')^2 + m_L (x_L - x_P')^2 + I_L``,
-  and ``Delta' = x_P' - d``; the paper's ``I`` about S follows (Section II-D).
+  platform COM P, ``d + Delta``) with its own yaw inertia ``payload_yaw_inertia_kgm2`` (default 0), carried
+  by the platform: the plant's ``m_p' = m_p + m_L``, ``x_P' = (m_p x_P + m_L x_L) / m_p'``,
+  ``I_p' = I_p + m_p (x_P - x_P')^2 + m_L (x_L - x_P')^2 + I_L`` and ``Delta' = x_P' - d`` (its ``I`` about S
+  follows, Section II-D), as ``[plant.robot]`` keys of the plant.
 * ``yaw_inertia_factor`` -- the platform's own yaw inertia about P, ``I_p``, times this factor.
-* ``motor_gain_factor`` -- ``K_T / R_a`` times this factor, realised as ``R_a / factor``: both motor
-  constants of eq. (18), ``K_m1 = N K_T / R_a`` and ``K_m2 = N^2 K_T K_b / R_a``, scale with it. This
+* ``motor_gain_factor`` -- ``K_T / R_a`` times this factor, realised as ``R_a / factor`` (both motors): both
+  motor constants of eq. (18), ``K_m1 = N K_T / R_a`` and ``K_m2 = N^2 K_T K_b / R_a``, scale with it. This
   is the input-matrix uncertainty of eq. (24): ``B_i = B E_i`` with ``E_i = K_m1 M^-1``.
-* ``wheel_radius_factor`` -- ``r`` times this factor (the reflected spin inertia ``I_w`` unchanged).
+* ``wheel_radius_factor`` -- ``r`` times this factor, both wheels (the reflected spin inertia ``I_w``
+  unchanged).
 
-A :class:`PlantBox` is an interval per parameter; :meth:`PlantBox.scaled` shrinks or grows it about the
-nominal robot by one factor ``s`` (``s = 1``: the box as given), which is what the certified-box
-bisection searches. The plant-realism section ``[plant]`` (issue 9) is meant to map onto
-:class:`PlantPerturbation`, so the same boxes can be read from a scenario.
+A box plant has equal wheels and motors and no ``[plant]`` payload box, so its reduced model is the corrected
+eq. (17)-(19) of its robot (:func:`wmr_mj.model.plant_model.plant_reduced_model`). A :class:`PlantBox` is an
+interval per parameter; :meth:`PlantBox.scaled` shrinks or grows it about the nominal robot by one factor
+``s`` (``s = 1``: the box as given), which is what the certified-box bisection searches.
 """
 
 from __future__ import annotations
@@ -30,8 +33,9 @@ import numpy as np
 
 from wmr_mj.errors import ConfigError
 from wmr_mj.model.params import RobotParams
+from wmr_mj.model.plant_params import PlantParams
 
-__all__ = ["PlantPerturbation", "PlantBox", "PARAMETERS", "DEFAULT_BOX", "perturb"]
+__all__ = ["PlantPerturbation", "PlantBox", "PARAMETERS", "DEFAULT_BOX"]
 
 #: Box parameters, their nominal value and unit.
 PARAMETERS = {
@@ -55,14 +59,21 @@ class PlantPerturbation:
     payload_x_m: float | None = None
     payload_yaw_inertia_kgm2: float = 0.0
 
-    def apply(self, p: RobotParams) -> RobotParams:
-        """The perturbed robot's parameters."""
+    @property
+    def nominal(self) -> bool:
+        """Every parameter at its nominal value: the plant is the design robot."""
+        return all(getattr(self, k) == v for k, (v, _) in PARAMETERS.items())
+
+    def plant(self, p: RobotParams) -> PlantParams:
+        """The perturbed robot as the plant of the design robot ``p`` (:class:`PlantParams`)."""
         for name in ("yaw_inertia_factor", "motor_gain_factor", "wheel_radius_factor"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise ConfigError(f"box.{name}: must be a finite number > 0, got {v}")
         if not (np.isfinite(self.payload_kg) and self.payload_kg >= 0):
             raise ConfigError(f"box.payload_kg: must be a finite number >= 0, got {self.payload_kg}")
+        if self.nominal:
+            return PlantParams.of(p)
         x_P = p.d_m + p.delta_m
         x_L = x_P if self.payload_x_m is None else float(self.payload_x_m)
         m_L = float(self.payload_kg)
@@ -72,16 +83,12 @@ class PlantPerturbation:
                + (self.payload_yaw_inertia_kgm2 if m_L > 0 else 0.0))
         delta = x_Pn - p.d_m
         I_total = I_p + m_p * delta**2 + 2.0 * p.m_w_kg * (p.b_m**2 + p.d_m**2) + 2.0 * p.I_m_kgm2
-        return dataclasses.replace(p, m_p_kg=m_p, delta_m=delta, I_total_kgm2=I_total,
-                                   R_a_ohm=p.R_a_ohm / self.motor_gain_factor, r_m=p.r_m * self.wheel_radius_factor)
+        robot = dataclasses.replace(p, m_p_kg=m_p, delta_m=delta, I_total_kgm2=I_total,
+                                    R_a_ohm=p.R_a_ohm / self.motor_gain_factor, r_m=p.r_m * self.wheel_radius_factor)
+        return dataclasses.replace(PlantParams.of(robot), nominal=False)
 
     def as_dict(self) -> dict:
         return {k: getattr(self, k) for k in PARAMETERS}
-
-
-def perturb(p: RobotParams, payload_x_m: float | None = None, **values) -> RobotParams:
-    """``PlantPerturbation(**values).apply(p)``."""
-    return PlantPerturbation(payload_x_m=payload_x_m, **values).apply(p)
 
 
 @dataclass(frozen=True)

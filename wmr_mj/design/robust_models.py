@@ -42,6 +42,8 @@ from wmr_mj.design.plant_box import PlantBox, PlantPerturbation
 from wmr_mj.errors import ConfigError
 from wmr_mj.model.linearization import linearise
 from wmr_mj.model.params import RobotParams
+from wmr_mj.model.plant_model import plant_reduced_model
+from wmr_mj.model.plant_params import PlantParams
 from wmr_mj.model.reduced_model import ReducedModel
 
 __all__ = ["lifted_parameters", "lifted_box", "vertex_models", "grid_models", "rate_vertices"]
@@ -50,17 +52,26 @@ _PI_C = 0.5 * np.array([[1.0, 1.0], [1.0, 1.0]])
 _PI_D = 0.5 * np.array([[1.0, -1.0], [-1.0, 1.0]])
 
 
-def lifted_parameters(p: RobotParams) -> np.ndarray:
-    """``(g_c, g_d, k, K_m1)`` of one robot [1/(kg m^2), 1/(kg m^2), kg m^2, N m/V]."""
-    M = ReducedModel(p, "corrected").mass_matrix_torque
+def _box_model(plant: PlantParams) -> ReducedModel:
+    """The corrected reduced model of a box plant (equal wheels and motors, no payload box)."""
+    model = plant_reduced_model(plant, "corrected")
+    if not isinstance(model, ReducedModel):
+        raise ValueError("plant: a box plant has equal wheels and motors and no payload box")
+    return model
+
+
+def lifted_parameters(plant: PlantParams) -> np.ndarray:
+    """``(g_c, g_d, k, K_m1)`` of one plant [1/(kg m^2), 1/(kg m^2), kg m^2, N m/V]."""
+    model = _box_model(plant)
+    M = model.mass_matrix_torque
     g_c = 1.0 / (M[0, 0] + M[0, 1])
     g_d = 1.0 / (M[0, 0] - M[0, 1])
-    return np.array([g_c, g_d, ReducedModel(p, "corrected").coriolis_coefficient, p.K_m1_NmV])
+    return np.array([g_c, g_d, model.coriolis_coefficient, model.params.K_m1_NmV])
 
 
 def lifted_box(p: RobotParams, box: PlantBox) -> np.ndarray:
     """``(4, 2)`` bounds of ``(g_c, g_d, k, K_m1)`` over the box (extremes at its corners, by monotonicity)."""
-    th = np.array([lifted_parameters(v.apply(p)) for v in box.vertices()])
+    th = np.array([lifted_parameters(v.plant(p)) for v in box.vertices()])
     return np.column_stack([th.min(axis=0), th.max(axis=0)])
 
 
@@ -105,12 +116,12 @@ def vertex_models(p: RobotParams, box: PlantBox, q2dot, variant: str = "correcte
 
 
 def grid_models(p: RobotParams, robots: list[PlantPerturbation], q2dot, variant: str = "corrected"):
-    """``(A, B)`` of each perturbed robot linearised (eq. 26, :func:`wmr_mj.model.linearization.linearise`)
+    """``(A, B)`` of each perturbed robot's plant linearised (eq. 26, :func:`wmr_mj.model.linearization.linearise`)
     at each wheel rate of ``q2dot``: the independent check's models, shape ``(len(robots) * n, ...)``."""
     q2dot = np.atleast_2d(np.asarray(q2dot, float))
     A, B = [], []
     for r in robots:
-        nom = linearise(ReducedModel(r.apply(p), variant), np.zeros(len(q2dot)), q2dot)
+        nom = linearise(plant_reduced_model(r.plant(p), variant), np.zeros(len(q2dot)), q2dot)
         A.append(nom.A)
         B.append(nom.B)
     return np.concatenate(A), np.concatenate(B)

@@ -34,9 +34,8 @@ from wmr_mj.engines.base import DIVERGED_RATE_RAD_S, Progress
 from wmr_mj.engines.setup import ClosedLoopSetup
 from wmr_mj.engines.tick_kernel import accel, quantise_voltage, rk4_step, slope_terms
 from wmr_mj.errors import ConfigError
-from wmr_mj.model.plant_model import PlantModel
+from wmr_mj.model.plant_model import plant_reduced_model
 from wmr_mj.model.plant_params import PlantParams
-from wmr_mj.model.reduced_model import ReducedModel
 from wmr_mj.scenario.terrain_section import gravity_vector
 
 __all__ = ["check_analytic", "check_analytic_scenario", "analytic_plant_model", "needs_stressed_loop", "run_stressed", "etd_coefficients"]
@@ -64,15 +63,13 @@ def check_analytic_scenario(scenario) -> None:
 
 def analytic_plant_model(setup: ClosedLoopSetup):
     """The reduced model the analytic engine integrates: the scenario's (design) model when the plant is the
-    design robot on level ground, else the :class:`PlantModel` of the plant."""
+    design robot on level ground, else the plant's (:func:`~wmr_mj.model.plant_model.plant_reduced_model`)."""
     g = setup.gravity_mps2
     plane = (g[0], g[1])
     pl = setup.plant
     if pl.mechanically_nominal and plane == (0.0, 0.0) and pl.robot == setup.params:
         return setup.model
-    if pl.mechanically_nominal and plane == (0.0, 0.0):
-        return ReducedModel(pl.robot, setup.scenario.model_variant)
-    return PlantModel(pl, plane)
+    return plant_reduced_model(pl, setup.scenario.model_variant, plane)
 
 
 def needs_stressed_loop(setup: ClosedLoopSetup) -> bool:

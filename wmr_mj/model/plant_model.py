@@ -26,9 +26,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from wmr_mj.model.plant_params import PlantParams
+from wmr_mj.model.reduced_model import ReducedModel
 from wmr_mj.model.scalar_model import PLANT, c_r, slope_torque
 
-__all__ = ["PlantModel"]
+__all__ = ["PlantModel", "plant_reduced_model"]
 
 
 @dataclass(frozen=True)
@@ -189,3 +190,12 @@ class PlantModel:
         """``1/2 q2'^T M q2'`` [J]."""
         q2dot = np.asarray(q2dot, dtype=float)
         return 0.5 * np.einsum("...i,ij,...j->...", q2dot, self.mass_matrix_torque, q2dot)
+
+
+def plant_reduced_model(plant: PlantParams, variant: str = "corrected", gravity_plane_mps2: tuple = (0.0, 0.0)):
+    """The reduced model of ``plant``: eq. (17)-(19) of its robot (:class:`ReducedModel`, ``variant``) when its
+    wheels and motors are equal, it carries no payload box and the floor is level; else its :class:`PlantModel`
+    (the corrected model generalised)."""
+    if plant.mechanically_nominal and tuple(gravity_plane_mps2) == (0.0, 0.0):
+        return ReducedModel(plant.robot, variant)
+    return PlantModel(plant, tuple(gravity_plane_mps2))

@@ -11,6 +11,7 @@ from wmr_mj.model import ReducedModel, RobotParams
 from wmr_mj.model.plant_model import PlantModel
 from wmr_mj.model.plant_params import PlantParams, box_inertia
 from wmr_mj.scenario.plant_section import plant_params
+from wmr_mj.model.scalar_model import c_r, slope_torque
 
 P = RobotParams()
 RNG = np.random.default_rng(7)
@@ -28,8 +29,8 @@ def test_design_robot_gives_the_corrected_eq17():
     assert np.allclose(pm.mass_matrix_torque, rm.mass_matrix_torque, rtol=1e-14, atol=0)
     assert np.allclose(pm.coriolis_torque(RATES), rm.coriolis_torque(RATES), rtol=1e-12, atol=1e-14)
     assert np.allclose(pm.C_R(RATES), rm.C_R(RATES), rtol=1e-13, atol=1e-13)
-    c = pm.scalar_C_R()
-    assert np.allclose([c(*w) for w in RATES], rm.C_R(RATES), rtol=1e-13, atol=1e-13)
+    form, cf = pm.scalar_coefficients()
+    assert np.allclose([c_r(form, cf, *w) for w in RATES], rm.C_R(RATES), rtol=1e-13, atol=1e-13)
 
 
 def test_mass_matrix_is_the_kinetic_energy_of_the_bodies():
@@ -66,7 +67,7 @@ def test_velocity_products_do_no_work_and_gravity_does_the_work_of_its_force():
         # velocity of the centre of mass in world axes, and the power of m g_p on it
         vG = v * np.array([c, s]) + om * (xg * np.array([-s, c]) - yg * np.array([c, s]))
         assert pm.gravity_torque(phi) @ w == pytest.approx(pl.mass_kg * np.dot(g, vG), rel=1e-12, abs=1e-12)
-        assert pm.scalar_gravity()(phi) == pytest.approx(tuple(pm.gravity_torque(phi)), rel=1e-13, abs=1e-13)
+        assert slope_torque(pm.slope_coefficients(), phi) == pytest.approx(tuple(pm.gravity_torque(phi)), rel=1e-13, abs=1e-13)
 
 
 def test_plant_keys_resolve_to_the_plant():

@@ -10,6 +10,7 @@ import pytest
 import printed_eq17 as pe
 from wmr_mj.model.params import PAPER_PARAMS
 from wmr_mj.model.reduced_model import ReducedModel
+from wmr_mj.model.scalar_model import c_r
 
 RNG = np.random.default_rng(2024)
 # rates where every printed term is present and of a different size: turning and driving, both signs
@@ -57,9 +58,9 @@ def test_printed_C_R_has_no_back_emf(printed):
     for w in RATES:
         np.testing.assert_allclose(printed.C_R(w), pe.printed_C_R(w), rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(printed.M_R, ReducedModel(PAPER_PARAMS).mass_matrix_torque / pe.K_m1, rtol=1e-14)
-    f = printed.scalar_C_R()
+    form, cf = printed.scalar_coefficients()
     for w in RATES:
-        np.testing.assert_allclose(f(*w), pe.printed_C_R(w), rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(c_r(form, cf, *w), pe.printed_C_R(w), rtol=1e-12, atol=1e-14)
 
 
 def test_printed_N1_is_the_derivative_of_the_transcription(printed):

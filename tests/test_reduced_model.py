@@ -10,6 +10,7 @@ from scipy.integrate import solve_ivp
 
 from wmr_mj.model.params import PAPER_PARAMS, RobotParams
 from wmr_mj.model.reduced_model import ReducedModel
+from wmr_mj.model.scalar_model import c_r
 
 RNG = np.random.default_rng(12345)
 
@@ -138,11 +139,11 @@ def test_N1_jacobian_against_finite_differences(variant):
 def test_vectorised_forms_agree_with_scalar_forms():
     for variant in ("corrected", "paper_as_printed"):
         model = ReducedModel(PAPER_PARAMS, variant)
-        f = model.scalar_C_R()
+        form, cf = model.scalar_coefficients()
         W = RNG.uniform(-20, 20, (20, 2))
         C = model.C_R(W)
         for w, c in zip(W, C):
-            assert np.allclose(f(*w), c, rtol=1e-13, atol=1e-13)
+            assert np.allclose(c_r(form, cf, *w), c, rtol=1e-13, atol=1e-13)
 
 
 def test_inverse_dynamics_inverts_forward_dynamics():

@@ -21,7 +21,7 @@ import numpy as np
 
 from wmr_mj.engines.controller_driver import engine_law
 from wmr_mj.engines.run_extras import recorded_extras, run_extras
-from wmr_mj.engines.tick_kernel import LEVEL, hold, run_linear
+from wmr_mj.engines.tick_kernel import LEVEL, accel, hold, run_linear
 from wmr_mj.engines.setup import ClosedLoopSetup
 from wmr_mj.model.kinematics import axle_from_com, twist_from_wheel_rates
 from wmr_mj.engines.timeseries import TimeSeries
@@ -35,17 +35,17 @@ __all__ = ["AnalyticEngine", "integrate_pose", "PoseTracker"]
 
 class PoseTracker:
     """The true COM pose tick by tick inside the loop (for an external pose sensor), by the same cubic Hermite
-    quadrature as :func:`integrate_pose`, in scalars; ``rows[k]`` is the pose at tick ``k`` once reached."""
+    quadrature as :func:`integrate_pose`, in scalars (the wheel accelerations of the tick kernel's
+    :func:`~wmr_mj.engines.tick_kernel.accel`); ``rows[k]`` is the pose at tick ``k`` once reached."""
 
-    def __init__(self, setup: ClosedLoopSetup, Minv: np.ndarray, C):
+    def __init__(self, setup: ClosedLoopSetup, form: int, c: tuple, minv: tuple):
         p = setup.params
         self.r2, self.h, self.d, self.T = 0.5 * p.r_m, p.h, p.d_m, setup.control_period_s
         pl = setup.plant
         rR, rL = pl.wheel_radius_m
         # the plant's rolling kinematics ([plant] wheel radii and track) when they are not the design robot's
         self.sides = None if (rR == rL == p.r_m and pl.robot.b_m == p.b_m) else (0.5 * rR, 0.5 * rL, pl.robot.b_m)
-        self.Minv = [float(x) for x in Minv.ravel()]
-        self.C = C
+        self.form, self.c, self.minv = form, c, minv
         x0, y0, self.phi0 = (float(v) for v in setup.initial_pose)
         self.xa, self.ya = (float(v) for v in axle_from_com(x0, y0, self.phi0, p))
         self.q0 = tuple(float(v) for v in setup.initial_q2)
@@ -67,12 +67,11 @@ class PoseTracker:
 
     def advance(self, k, q_a, w_a, q_b, w_b, v) -> None:
         """Pose at tick ``k + 1`` from the wheel states at ``k`` (``a``) and ``k + 1`` (``b``) under the voltage ``v``."""
-        m00, m01, m10, m11 = self.Minv
-        C, T = self.C, self.T
+        T = self.T
+        hd, g = LEVEL
         out = []
         for (qr, ql), (wr, wl) in ((q_a, w_a), (q_b, w_b)):
-            cr, cl = C(wr, wl)
-            ar, al = m00 * (v[0] - cr) + m01 * (v[1] - cl), m10 * (v[0] - cr) + m11 * (v[1] - cl)
+            ar, al = accel(self.form, self.c, self.minv, hd, g, qr, ql, wr, wl, v[0], v[1])
             phi = self._phi(qr, ql)
             vel, om, acc = self._twist(wr, wl, ar, al)
             c, s = math.cos(phi), math.sin(phi)
@@ -166,7 +165,7 @@ class AnalyticEngine:
         hd, g = LEVEL
         tracker = None
         if setup.scenario.sensors.get("pose", "none") == "external":
-            tracker = PoseTracker(setup, Minv, model.scalar_C_R())
+            tracker = PoseTracker(setup, form, c, mi)
         law = engine_law(setup, truth=(lambda s: tracker.rows[s]) if tracker is not None else None)
         voltage = law.tick
         nsub = setup.substeps

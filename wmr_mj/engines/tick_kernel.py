@@ -1,10 +1,12 @@
 """The tick kernel of the analytic engines: eq. (19) with the motor law, integrated by RK4 over a held voltage.
 
-One function per step, plain arithmetic on floats and tuples, used as Python by the one-run engines
+One function per step, plain arithmetic on floats and tuples, used as Python by the one-run engines' loops
 (:mod:`wmr_mj.engines.analytic`, :mod:`wmr_mj.engines.analytic_stressed`) and compiled by numba
-(:func:`compiled`: no fast-math, so no fused multiply-adds or reassociation) inside the campaign batch
-(:mod:`wmr_mj.engines.batch_analytic_loop`); the same operations in the same order give every engine the same
-bits. The arguments shared by every call:
+(:func:`compiled`: no fast-math, so no fused multiply-adds or reassociation) in the tick loop
+:func:`run_ticks` -- the SQS law (:func:`controllers.linear_voltage.linear_voltage`) and :func:`hold` per tick
+and sample -- which runs the campaign batch (:mod:`wmr_mj.engines.batch_analytic`) and a one-run analytic
+engine's SQS law (:func:`run_linear`); the same operations in the same order give every path the same bits.
+The arguments shared by every call:
 
 ``form, c``
     ``C_R`` of the model (:func:`wmr_mj.model.scalar_model.c_r`, ``model.scalar_coefficients()``).

@@ -27,7 +27,7 @@ import numpy as np
 
 from wmr_mj.model.plant_params import PlantParams
 from wmr_mj.model.reduced_model import ReducedModel
-from wmr_mj.model.scalar_model import PLANT, c_r, slope_torque
+from wmr_mj.model.scalar_model import PLANT
 
 __all__ = ["PlantModel", "plant_reduced_model"]
 
@@ -167,11 +167,6 @@ class PlantModel:
         k2r, k2l = (float(x) for x in self.K_m2_Nms)
         return PLANT, (j00, j01, j10, j11, self.coriolis_coefficient, k2r, k2l, k1r, k1l)
 
-    def scalar_C_R(self):
-        """A scalar ``(w_r, w_l) -> C_R`` [V] (no numpy per call): :func:`~wmr_mj.model.scalar_model.c_r`."""
-        form, c = self.scalar_coefficients()
-        return lambda wr, wl: c_r(form, c, wr, wl)
-
     def slope_coefficients(self) -> tuple | None:
         """The coefficients of :func:`wmr_mj.model.scalar_model.slope_torque` (None on a level floor)."""
         gx, gy = (float(x) for x in self.gravity_plane_mps2)
@@ -180,11 +175,6 @@ class PlantModel:
         (j00, j01), (j10, j11) = self.J.tolist()
         mx, my = (float(x) for x in self.plant.first_moment_kgm)
         return (gx, gy, self.plant.mass_kg, mx, my, j00, j01, j10, j11)
-
-    def scalar_gravity(self):
-        """A scalar ``phi -> tau_g`` [N m] (None on a level floor): :func:`~wmr_mj.model.scalar_model.slope_torque`."""
-        g = self.slope_coefficients()
-        return None if g is None else (lambda phi: slope_torque(g, phi))
 
     def kinetic_energy(self, q2dot: np.ndarray) -> np.ndarray:
         """``1/2 q2'^T M q2'`` [J]."""

@@ -33,7 +33,7 @@ import numpy as np
 
 from wmr_mj.errors import ConfigError
 from wmr_mj.model.params import RobotParams
-from wmr_mj.model.scalar_model import CORRECTED, PRINTED, c_r
+from wmr_mj.model.scalar_model import CORRECTED, PRINTED
 
 __all__ = ["ReducedModel", "VARIANTS"]
 
@@ -159,11 +159,6 @@ class ReducedModel:
         h3 = p.h**3
         return PRINTED, (0.5 * p.K_r_kgm * p.r_m * h3 / km1, p.K_r_kgm * h3 * p.b_m / km1,
                          2.0 * p.m_kg * h3 * p.b_m * p.d_m / km1)
-
-    def scalar_C_R(self):
-        """A scalar ``(w_r, w_l) -> C_R`` [V] (no numpy per call): :func:`~wmr_mj.model.scalar_model.c_r`."""
-        form, c = self.scalar_coefficients()
-        return lambda wr, wl: c_r(form, c, wr, wl)
 
     def kinetic_energy(self, q2dot: np.ndarray) -> np.ndarray:
         """Kinetic energy ``1/2 q2'^T M q2'`` [J] of the whole robot (torque-level ``M``)."""

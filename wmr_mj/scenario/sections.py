@@ -191,7 +191,7 @@ class ControllerSection(ControllerChoice):
                                               "omit for unlimited")
     voltage_resolution_v: open_low(0.0, 1e3) | None = Field(
         None, description="the commanded voltage is rounded to a multiple of this [V] (PWM resolution, e.g. "
-        "48 V / 2^10); omit for exact voltages")
+        "48 V / 2^10), within the supply; omit for exact voltages")
 
 
 class PaperSection(Section):

@@ -3,6 +3,8 @@
 - :mod:`~wmr_mj.engines.setup`: :class:`ClosedLoopSetup`, everything one run needs, precomputed from a
   scenario (reference at the ticks, design, feedforward, controller, start state);
 - :mod:`~wmr_mj.engines.analytic`: the reduced model (eqs. 16, 19) in closed loop;
+- :mod:`~wmr_mj.engines.tick_kernel`: RK4 of eq. (19) over a held voltage, the voltage quantum, the compiled
+  tick loop of an SQS law (one run or a campaign batch);
 - :mod:`~wmr_mj.engines.mujoco_engine`: the same controller on the MuJoCo plant;
 - :mod:`~wmr_mj.engines.timeseries`, :mod:`~wmr_mj.engines.metrics`: the result of a run and its metrics.
 

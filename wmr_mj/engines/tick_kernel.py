@@ -214,9 +214,10 @@ def run_ticks(k0: int, resume: bool, n: int, row0: int, chunk_ticks: int, ref: n
 
 
 def run_linear(law, form: int, c: tuple, minv: tuple, q0: tuple, w0: tuple, n: int, nsub: int, hs: float,
-               diverged: float, progress=None, chunk_ticks: int = 8192, python: bool = False):
+               diverged: float, progress=None, chunk_ticks: int | None = None, python: bool = False):
     """One closed-loop run of a linear law with one gain by :func:`run_ticks` (one sample), in chunks of
-    ``chunk_ticks`` ticks (Ctrl-C and ``progress`` between them).
+    ``chunk_ticks`` ticks (default ``n // 100``, as often as the Python loop reports progress; Ctrl-C and
+    ``progress`` between them).
 
     Parameters
     ----------
@@ -247,6 +248,7 @@ def run_linear(law, form: int, c: tuple, minv: tuple, q0: tuple, w0: tuple, n: i
     alive, k_done = np.ones(1, bool), np.full(1, n)
     coef = np.zeros(9)
     coef[: len(c)] = c
+    chunk_ticks = max(1, n // 100) if chunk_ticks is None else int(chunk_ticks)
     rec = np.empty((chunk_ticks + 1, 6, 1))
     mi = np.array(minv, dtype=float)
     out = np.empty((n + 1, 6))

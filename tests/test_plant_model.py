@@ -67,7 +67,8 @@ def test_velocity_products_do_no_work_and_gravity_does_the_work_of_its_force():
         # velocity of the centre of mass in world axes, and the power of m g_p on it
         vG = v * np.array([c, s]) + om * (xg * np.array([-s, c]) - yg * np.array([c, s]))
         assert pm.gravity_torque(phi) @ w == pytest.approx(pl.mass_kg * np.dot(g, vG), rel=1e-12, abs=1e-12)
-        assert slope_torque(pm.slope_coefficients(), phi) == pytest.approx(tuple(pm.gravity_torque(phi)), rel=1e-13, abs=1e-13)
+        assert slope_torque(pm.slope_coefficients(), phi) == pytest.approx(tuple(pm.gravity_torque(phi)), rel=1e-13,
+                                                                        abs=1e-13)
 
 
 def test_plant_keys_resolve_to_the_plant():

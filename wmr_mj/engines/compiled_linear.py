@@ -5,9 +5,9 @@ For a law ``V_k = sat(v0_k + G_k (x_ref,k - x_k))`` (:class:`controllers.LinearL
 libmujoco (``mj_step1``, ``mj_step2``, ``mj_step``) through C function pointers, on the ``mjModel*``/``mjData*``
 of the Python objects (``MjModel._address``, ``MjData._address``) and numpy views of ``sensordata`` and
 ``ctrl``. Per tick, exactly as the Python loop: ``mj_step1``; copy ``sensordata``; the divergence check; the
-encoder model (floor to the count grid, noise drawn before the run); the law,
-:func:`controllers.linear_voltage.linear_voltage` compiled (the function of
-:meth:`controllers.TrackingController.voltage`, so the run is bit-identical to the Python loop, tested); ``mj_step2`` and ``mj_step`` for the rest of the hold; the check that MuJoCo did not reset a diverged
+encoder model (floor to the count grid, noise drawn before the run); the law, in the same order of floating-point
+operations as :meth:`controllers.TrackingController.voltage` (so the run is bit-identical to the Python loop,
+tested); ``mj_step2`` and ``mj_step`` for the rest of the hold; the check that MuJoCo did not reset a diverged
 simulation (``mjData.time`` read at its offset, found once per process by writing known values).
 
 The loop runs in chunks of ticks, so Ctrl-C (handled between chunks) and the progress bar still work. Function
@@ -81,7 +81,7 @@ def _time_offset() -> int:
 if numba is not None:
     from controllers.linear_voltage import linear_voltage
 
-    _linear_voltage = numba.njit(inline="always")(linear_voltage)  # the law's arithmetic, inlined
+    _linear_voltage = numba.njit(inline="always")(linear_voltage)  # the law's arithmetic (the Python law's), inlined
     _ptr = ir.IntType(8).as_pointer()
 
     @intrinsic

@@ -120,8 +120,8 @@ def compiled(fn, **options):
 _COMPILED: dict = {}
 
 
-def _run_ticks(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state, alive, k_done, rec,
-               minv, form, coef, nsub, hs, h2, h6, diverged):  # pragma: no cover - compiled (the Python body is tested too)
+def _run_ticks(k0, resume, n, row0, chunk_ticks, ref, K, vmax, saturated, state, alive, k_done, rec,  # pragma: no cover
+               minv, form, coef, nsub, hs, h2, h6, diverged):  # compiled (the Python body is tested too)
     mi = (minv[0], minv[1], minv[2], minv[3])
     c = (coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6], coef[7], coef[8])
     hd = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # level floor

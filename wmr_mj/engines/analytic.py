@@ -1,7 +1,10 @@
 """Analytic engine: the reduced model (eq. 19) and the kinematics (eq. 16) in closed loop.
 
 Per control period the voltage is held (zero-order hold) and the wheel states
-``(q2, q2')`` advance by classical RK4 over ``control_period / physics_timestep`` substeps.
+``(q2, q2')`` advance by classical RK4 over ``control_period / physics_timestep`` substeps
+(:func:`wmr_mj.engines.tick_kernel.hold`). A linear law with one gain (SQS) runs in the compiled tick
+loop of the campaign batch, one sample (:func:`wmr_mj.engines.tick_kernel.run_linear`: the same functions,
+bit for bit the Python loop, which ``AnalyticEngine(compiled=False)`` runs), any other law in the Python loop.
 ``C_R`` depends on ``q2'`` only, so the wheel loop does not need the pose: the pose is
 integrated after the loop, vectorised, and exactly in the heading
 (``phi = phi_0 + h ((theta_r - theta_l) - (theta_r0 - theta_l0))``) and by cubic Hermite
@@ -18,6 +21,7 @@ import numpy as np
 
 from wmr_mj.engines.controller_driver import engine_law
 from wmr_mj.engines.run_extras import recorded_extras, run_extras
+from wmr_mj.engines.tick_kernel import LEVEL, accel, hold, run_linear
 from wmr_mj.engines.setup import ClosedLoopSetup
 from wmr_mj.model.kinematics import axle_from_com, twist_from_wheel_rates
 from wmr_mj.engines.timeseries import TimeSeries
@@ -31,17 +35,17 @@ __all__ = ["AnalyticEngine", "integrate_pose", "PoseTracker"]
 
 class PoseTracker:
     """The true COM pose tick by tick inside the loop (for an external pose sensor), by the same cubic Hermite
-    quadrature as :func:`integrate_pose`, in scalars; ``rows[k]`` is the pose at tick ``k`` once reached."""
+    quadrature as :func:`integrate_pose`, in scalars (the wheel accelerations of the tick kernel's
+    :func:`~wmr_mj.engines.tick_kernel.accel`); ``rows[k]`` is the pose at tick ``k`` once reached."""
 
-    def __init__(self, setup: ClosedLoopSetup, Minv: np.ndarray, C):
+    def __init__(self, setup: ClosedLoopSetup, form: int, c: tuple, minv: tuple):
         p = setup.params
         self.r2, self.h, self.d, self.T = 0.5 * p.r_m, p.h, p.d_m, setup.control_period_s
         pl = setup.plant
         rR, rL = pl.wheel_radius_m
         # the plant's rolling kinematics ([plant] wheel radii and track) when they are not the design robot's
         self.sides = None if (rR == rL == p.r_m and pl.robot.b_m == p.b_m) else (0.5 * rR, 0.5 * rL, pl.robot.b_m)
-        self.Minv = [float(x) for x in Minv.ravel()]
-        self.C = C
+        self.form, self.c, self.minv = form, c, minv
         x0, y0, self.phi0 = (float(v) for v in setup.initial_pose)
         self.xa, self.ya = (float(v) for v in axle_from_com(x0, y0, self.phi0, p))
         self.q0 = tuple(float(v) for v in setup.initial_q2)
@@ -63,12 +67,11 @@ class PoseTracker:
 
     def advance(self, k, q_a, w_a, q_b, w_b, v) -> None:
         """Pose at tick ``k + 1`` from the wheel states at ``k`` (``a``) and ``k + 1`` (``b``) under the voltage ``v``."""
-        m00, m01, m10, m11 = self.Minv
-        C, T = self.C, self.T
+        T = self.T
+        hd, g = LEVEL
         out = []
         for (qr, ql), (wr, wl) in ((q_a, w_a), (q_b, w_b)):
-            cr, cl = C(wr, wl)
-            ar, al = m00 * (v[0] - cr) + m01 * (v[1] - cl), m10 * (v[0] - cr) + m11 * (v[1] - cl)
+            ar, al = accel(self.form, self.c, self.minv, hd, g, qr, ql, wr, wl, v[0], v[1])
             phi = self._phi(qr, ql)
             vel, om, acc = self._twist(wr, wl, ar, al)
             c, s = math.cos(phi), math.sin(phi)
@@ -124,10 +127,31 @@ def integrate_pose(setup: ClosedLoopSetup, q2: np.ndarray, q2dot: np.ndarray, ac
     return out
 
 
+def _plant_twist(setup: ClosedLoopSetup, model):
+    """The plant's rolling kinematics ``(q2dot_r, q2dot_l) -> (v, omega)`` for the pose of S: the
+    :class:`PlantModel`'s, eq. 16 of the plant's robot when its wheels or track are not the design's, else
+    None (the design robot's)."""
+    if isinstance(model, PlantModel):
+        return model.twist
+    p, d = model.params, setup.params
+    if p.r_m == d.r_m and p.b_m == d.b_m:
+        return None
+    return lambda a, b: twist_from_wheel_rates(a, b, p)
+
+
+def _compiled() -> bool:
+    from wmr_mj.engines import compiled_linear  # numba: loaded for the first compiled run
+
+    return compiled_linear.available()
+
+
 class AnalyticEngine:
     """Closed loop of the reduced model; see the module docstring."""
 
     name = "analytic"
+
+    def __init__(self, compiled: bool | None = None):
+        self.compiled = compiled  # None: compiled when the law is linear with one gain and numba is there
 
     def run(self, setup: ClosedLoopSetup, progress: Progress | None = None) -> TimeSeries:
         check_analytic(setup)
@@ -136,11 +160,12 @@ class AnalyticEngine:
             return self._run_stressed(setup, model, progress)
         n = setup.n_ticks
         Minv = np.linalg.inv(model.M_R)
-        m00, m01, m10, m11 = (float(x) for x in Minv.ravel())
-        C = model.scalar_C_R()
+        mi = tuple(float(x) for x in Minv.ravel())
+        form, c = model.scalar_coefficients()
+        hd, g = LEVEL
         tracker = None
         if setup.scenario.sensors.get("pose", "none") == "external":
-            tracker = PoseTracker(setup, Minv, C)
+            tracker = PoseTracker(setup, form, c, mi)
         law = engine_law(setup, truth=(lambda s: tracker.rows[s]) if tracker is not None else None)
         voltage = law.tick
         nsub = setup.substeps
@@ -148,6 +173,11 @@ class AnalyticEngine:
         h2, h6 = 0.5 * hs, hs / 6.0
         qr, ql = (float(x) for x in setup.initial_q2)
         wr, wl = (float(x) for x in setup.initial_q2dot)
+        lin = law.linear
+        if tracker is None and lin is not None and len(lin.gain) == 1 and self.compiled is not False and _compiled():
+            rows, completed, reason = run_linear(lin, form, c, mi, (qr, ql), (wr, wl), n, nsub, hs,
+                                                 DIVERGED_RATE_RAD_S, progress)
+            return self._series(setup, model, law, rows, completed, reason, progress)
         # per tick (q_r, q_l, w_r, w_l, V_r, V_l), six doubles appended to one flat array (48 bytes a
         # tick, no Python objects kept); viewed as an (n, 6) array after the loop
         rec = array.array("d")
@@ -162,22 +192,7 @@ class AnalyticEngine:
                 k_written = k
                 if k == n:
                     break
-                for _ in range(nsub):
-                    cr, cl = C(wr, wl)
-                    a1r = m00 * (vr - cr) + m01 * (vl - cl); a1l = m10 * (vr - cr) + m11 * (vl - cl)
-                    br, bl = wr + h2 * a1r, wl + h2 * a1l
-                    cr, cl = C(br, bl)
-                    a2r = m00 * (vr - cr) + m01 * (vl - cl); a2l = m10 * (vr - cr) + m11 * (vl - cl)
-                    cr_, cl_ = wr + h2 * a2r, wl + h2 * a2l
-                    cr, cl = C(cr_, cl_)
-                    a3r = m00 * (vr - cr) + m01 * (vl - cl); a3l = m10 * (vr - cr) + m11 * (vl - cl)
-                    dr, dl = wr + hs * a3r, wl + hs * a3l
-                    cr, cl = C(dr, dl)
-                    a4r = m00 * (vr - cr) + m01 * (vl - cl); a4l = m10 * (vr - cr) + m11 * (vl - cl)
-                    qr += h6 * (wr + 2.0 * br + 2.0 * cr_ + dr)
-                    ql += h6 * (wl + 2.0 * bl + 2.0 * cl_ + dl)
-                    wr += h6 * (a1r + 2.0 * a2r + 2.0 * a3r + a4r)
-                    wl += h6 * (a1l + 2.0 * a2l + 2.0 * a3l + a4l)
+                qr, ql, wr, wl = hold(form, c, mi, hd, g, qr, ql, wr, wl, vr, vl, nsub, hs, h2, h6)
                 if not (abs(wr) < DIVERGED_RATE_RAD_S and abs(wl) < DIVERGED_RATE_RAD_S):
                     completed, k_done, reason = False, k, "diverged"
                     break
@@ -189,17 +204,23 @@ class AnalyticEngine:
         except KeyboardInterrupt:
             completed, reason = False, "interrupted"
             k_done = max(k_written, 0)
-        if progress is not None:
-            progress(1.0)
         flat = np.frombuffer(rec, dtype=float) if len(rec) else np.zeros(0)
         rows = flat[: 6 * (len(flat) // 6)].reshape(-1, 6)[: k_done + 1]
         if len(rows) < len(flat) // 6:  # a stopped run: its rows only, not the buffer's (a full run's are a view)
             rows = rows.copy()
+        return self._series(setup, model, law, rows, completed, reason, progress)
+
+    def _series(self, setup: ClosedLoopSetup, model, law, rows: np.ndarray, completed: bool, reason: str,
+                progress: Progress | None) -> TimeSeries:
+        """The time series of the plain loop's rows ``(q_r, q_l, w_r, w_l, V_r, V_l)``: pose, extras, metrics."""
+        if progress is not None:
+            progress(1.0)
+        Minv = np.linalg.inv(model.M_R)
         q2, q2dot, volt = rows[:, 0:2], rows[:, 2:4], rows[:, 4:6]
         m = len(rows)
         acc_start = (volt[:-1] - model.C_R(q2dot[:-1])) @ Minv.T
         acc_end = (volt[:-1] - model.C_R(q2dot[1:])) @ Minv.T
-        twist = model.twist if isinstance(model, PlantModel) else None
+        twist = _plant_twist(setup, model)
         pose = integrate_pose(setup, q2, q2dot, acc_start, acc_end, twist)
         tk = setup.ticks
         info = {"stop_reason": reason} if reason else {}
@@ -225,7 +246,7 @@ class AnalyticEngine:
             progress(1.0)
         m = len(rows)
         q2, q2dot, volt = rows[:, 0:2], rows[:, 2:4], rows[:, 4:6]
-        twist = model.twist if isinstance(model, PlantModel) else None
+        twist = _plant_twist(setup, model)
         pose = integrate_pose(setup, q2, q2dot, acc[:, 0], acc[:, 1], twist)
         tk = setup.ticks
         info = {"motor_current_a": current}

@@ -63,6 +63,9 @@ def _mujoco_functions() -> tuple[int, int, int, int]:
 
 
 if numba is not None:
+    from controllers.linear_voltage import linear_voltage
+
+    _linear_voltage = numba.njit(inline="always")(linear_voltage)  # the law's arithmetic (the Python law's), inlined
     _ptr = ir.IntType(8).as_pointer()
 
     @intrinsic
@@ -131,15 +134,10 @@ if numba is not None:
                 meas[k, 2] = wr
                 meas[k, 3] = wl
             g = 0 if single else k
-            e0 = ref[k, 0] - qr
-            e1 = ref[k, 1] - ql
-            e2 = ref[k, 2] - wr
-            e3 = ref[k, 3] - wl
-            vr = v0[k, 0] + gain[g, 0, 0] * e0 + gain[g, 0, 1] * e1 + gain[g, 0, 2] * e2 + gain[g, 0, 3] * e3
-            vl = v0[k, 1] + gain[g, 1, 0] * e0 + gain[g, 1, 1] * e1 + gain[g, 1, 2] * e2 + gain[g, 1, 3] * e3
-            if limited:
-                vr = vmax if vr > vmax else (-vmax if vr < -vmax else vr)
-                vl = vmax if vl > vmax else (-vmax if vl < -vmax else vl)
+            vr, vl = _linear_voltage((ref[k, 0], ref[k, 1], ref[k, 2], ref[k, 3], v0[k, 0], v0[k, 1]),
+                                     (gain[g, 0, 0], gain[g, 0, 1], gain[g, 0, 2], gain[g, 0, 3],
+                                      gain[g, 1, 0], gain[g, 1, 1], gain[g, 1, 2], gain[g, 1, 3]),
+                                     qr, ql, wr, wl, limited, vmax)
             volt[k, 0] = vr
             volt[k, 1] = vl
             if k == n:

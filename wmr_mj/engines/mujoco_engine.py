@@ -5,7 +5,9 @@ Same interface and time series as :mod:`wmr_mj.engines.analytic`. Per control ti
 1. read the encoders from ``sensordata`` (``jointpos``/``jointvel`` of the wheels; with
    ``[mujoco] encoder_*`` quantised and noisy, noise drawn before the run);
 2. ``V_k = law.tick(k, ...)``, the controller through :func:`~wmr_mj.engines.controller_driver.engine_law`
-   (the pose sensor, if any, in between), written to ``ctrl`` and held (zero-order hold) over
+   (the pose sensor, if any, in between), with ``[controller] voltage_resolution_v`` rounded to the quantum
+   within the supply (:func:`~wmr_mj.engines.tick_kernel.quantise_voltage`, as the analytic engine), written to
+   ``ctrl`` and held (zero-order hold) over
    ``setup.substeps`` physics steps by one ``mj_step(m, d, nstep)`` call; the motor law
    ``tau = K_m1 V - K_m2 theta'`` (eq. 18) is the native actuator, so no Python runs per physics step.
 
@@ -31,6 +33,7 @@ from wmr_mj.engines import compiled_linear
 from wmr_mj.engines.controller_driver import engine_law
 from wmr_mj.engines.run_extras import applied_voltage_v, recorded_extras, run_extras
 from wmr_mj.engines.setup import ClosedLoopSetup
+from wmr_mj.engines.tick_kernel import quantise_voltage
 from wmr_mj.plant.compiled import Plant, plant_for
 from wmr_mj.plant.motors import motor_state_at
 from wmr_mj.plant.placement import init_delay_lines
@@ -92,6 +95,7 @@ class MujocoEngine:
         voltage = law.tick
         volt = np.zeros((n + 1, 2))
         res = setup.voltage_resolution_v           # PWM quantum of the commanded voltage, or None
+        vmax_q = setup.supply_voltage_v if setup.supply_voltage_v is not None else math.inf
         na = m.na                                  # dcmotor currents (activation states), when L > 0
         # the compiled loop runs linear laws on plants whose per-tick work it reproduces: no voltage quantum, no
         # motor states to record (MuJoCo's native delays act inside mj_step, so they need nothing of the loop)
@@ -155,9 +159,8 @@ class MujocoEngine:
                     meas[k] = (qr, ql, wr, wl)
                 # sensing (native delay: sensordata holds the encoders of sensing_delay_s ago) -> controller
                 vr, vl = voltage(k, float(qr), float(ql), float(wr), float(wl))
-                if res:                                # -> quantise
-                    vr = res * floor(vr / res + 0.5)
-                    vl = res * floor(vl / res + 0.5)
+                if res:                                # -> quantise, within the supply
+                    vr, vl = quantise_voltage(vr, res, vmax_q), quantise_voltage(vl, res, vmax_q)
                 volt[k, 0] = vr
                 volt[k, 1] = vl
                 if na:

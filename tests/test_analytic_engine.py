@@ -42,6 +42,7 @@ def test_paper_ellipse_tracks_to_one_twentieth_of_paper(ellipse_run, ellipse_sce
     assert m["max_abs_voltage_v"] > 100.0
 
 
+@pytest.mark.slow
 def test_integration_matches_high_accuracy_ode(circle_setup, circle_run):
     """Replay the recorded zero-order-hold voltages through the full 7-state ODE (eqs. 16, 19) with DOP853."""
     setup = circle_setup

@@ -67,6 +67,7 @@ def test_design_stays_the_function_after_the_subpackage_is_imported():
     assert design_for.__module__ == "wmr_mj.design.report"
 
 
+@pytest.mark.slow
 def test_docstring_examples_run():
     for mod in ("wmr_mj.api.scenarios", "wmr_mj.api.designs", "wmr_mj.api.runs", "wmr_mj.api.leagues",
                 "wmr_mj.api.controller_catalog"):
@@ -75,6 +76,7 @@ def test_docstring_examples_run():
 
 
 # ------------------------------------------------------------------ API equals CLI
+@pytest.mark.slow
 def test_run_equals_the_cli_json_to_the_last_bit(tmp_path, capsys):
     """Both engines through the API and through ``wmr-mj run --json``: every metric equal (==), wall time aside."""
     args = [f"--set=simulation.duration_s={SHORT['simulation.duration_s']}", f"--set=design.n_points={SHORT['design.n_points']}",
@@ -94,6 +96,7 @@ def test_run_equals_the_cli_json_to_the_last_bit(tmp_path, capsys):
     assert (api["scenario"], api["engine"]) == (cli["scenario"], cli["engine"])
 
 
+@pytest.mark.slow
 def test_design_equals_the_cli_json(capsys):
     assert main(["design", "paper_ellipse", "--json"]) == 0
     cli = json.loads(capsys.readouterr().out)
@@ -204,6 +207,7 @@ def test_series_columns_frames_and_arrow(short):
     assert r.to_pandas().loc["max_dist_m", "paper"] == 0.23
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rate", [100.0, 2000.0])
 def test_round_trip_run_mcap_read_recording(short, tmp_path, rate):
     """run -> run.mcap -> read_recording: the same series at the logged rate (headings to rounding, as they are
@@ -230,6 +234,7 @@ def test_round_trip_run_mcap_read_recording(short, tmp_path, rate):
                 assert m[k] == full[k], (engine, k)
 
 
+@pytest.mark.slow
 def test_readme_python_example_runs(tmp_path):
     """The README's Python block runs as it stands (ten lines), writes nothing, and prints the paper beside ours."""
     import re
@@ -280,6 +285,7 @@ def test_ctrl_c_raises_interrupted_after_writing_what_ran(short, tmp_path, monke
     assert wm.read_recording(tmp_path / "o" / "run.mcap").series["analytic"].stop_reason == "interrupted"
 
 
+@pytest.mark.slow
 def test_compare_equals_the_cli_json(short, capsys):
     """wm.compare and ``wmr-mj compare --json`` of one scenario: equal, run wall times aside."""
     def strip(d):

@@ -56,6 +56,7 @@ def _global_state():
 
 
 # ------------------------------------------------------------------ sweep
+@pytest.mark.slow
 def test_sweep_equals_the_cli_json_and_rows_to_the_last_bit(campaign_file, tmp_path, capsys):
     assert main(["sweep", str(campaign_file), "--out", str(tmp_path / "cli"), "--workers", "0", "--no-report",
                  "--json"]) == 0
@@ -76,6 +77,7 @@ def test_sweep_equals_the_cli_json_and_rows_to_the_last_bit(campaign_file, tmp_p
     assert (df["mujoco.wheel_friction"].between(0.2, 1.0)).all()
 
 
+@pytest.mark.slow
 def test_sweep_without_out_writes_nothing_and_changes_nothing_global(campaign_file, tmp_path, monkeypatch, capsys):
     """The temporary folder the campaign ran in is gone; the rows are in memory; no print, no handler left."""
     (tmp_path / "tmp").mkdir()
@@ -90,6 +92,7 @@ def test_sweep_without_out_writes_nothing_and_changes_nothing_global(campaign_fi
     assert s.out is None and s.to_arrow().num_rows == 6 and s.complete
 
 
+@pytest.mark.slow
 def test_sweep_on_an_embedded_cluster_gives_the_same_rows_and_restores_dask(campaign_file):
     """``workers=1``: a LocalCluster for the call only; the rows are the serial ones, and Dask's (global)
     configuration, the signal handlers and the root logger are as before (distributed imported first: importing
@@ -106,6 +109,7 @@ def test_sweep_on_an_embedded_cluster_gives_the_same_rows_and_restores_dask(camp
     assert s.to_arrow().drop(drop).equals(serial.to_arrow().drop(drop))
 
 
+@pytest.mark.slow
 def test_sweep_with_out_keeps_the_folder_and_writes_the_report_when_asked(campaign_file, tmp_path):
     s = wm.sweep(str(campaign_file), out=tmp_path / "o", report=True)
     assert s.out == tmp_path / "o" and s.report == tmp_path / "o" / "report.md" and s.report.is_file()
@@ -116,6 +120,7 @@ def test_sweep_with_out_keeps_the_folder_and_writes_the_report_when_asked(campai
     assert (again.elapsed_s, again.robot_steps_per_s) == (s.elapsed_s, s.robot_steps_per_s)
 
 
+@pytest.mark.slow
 def test_sweep_interrupted_raises_with_the_rows_that_finished(campaign_file, tmp_path, monkeypatch):
     import wmr_mj.campaign.sweep as sweep_mod
 
@@ -162,6 +167,7 @@ def test_sweep_bad_input_names_the_argument(campaign_file, tmp_path):
 LEAGUE_SET = {"simulation.duration_s": 2.0}
 
 
+@pytest.mark.slow
 def test_league_equals_the_cli_json_to_the_last_bit(tmp_path, capsys):
     assert main(["league", "paper_circle", "--controllers", "sqs,lqr,pid_wheels", "--engine", "analytic",
                  "--set", "simulation.duration_s=2.0", "--out", str(tmp_path / "cli"), "--no-recordings",
@@ -186,6 +192,7 @@ def test_league_equals_the_cli_json_to_the_last_bit(tmp_path, capsys):
     assert "| sqs | analytic |" in lg.markdown()
 
 
+@pytest.mark.slow
 def test_league_with_out_writes_its_files_and_entries_on_their_own_engines(tmp_path):
     lg = wm.league([("paper_circle", ["analytic"]), "line"], ["sqs", "kanayama"], engine="analytic",
                    out=tmp_path / "lg", overrides=LEAGUE_SET)

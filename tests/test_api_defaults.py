@@ -35,6 +35,7 @@ def _league_parser():
     return sub.choices["league"]
 
 
+@pytest.mark.slow
 def test_the_league_runs_the_same_default_engine_from_the_cli_and_the_api(tmp_path, capsys):
     (engine,) = [a for a in _league_parser()._actions if "--engine" in a.option_strings]
     assert engine.default == inspect.signature(wm.league).parameters["engine"].default == DEFAULT_ENGINE == "analytic"

@@ -19,6 +19,7 @@ def test_there_are_notebooks():
                                            "robustness_campaign.ipynb", "user_controller.ipynb"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs(path, tmp_path, monkeypatch):
     nb = nbformat.read(path, as_version=4)

@@ -37,6 +37,7 @@ def _objects(text: str) -> list[dict]:
     return out
 
 
+@pytest.mark.slow
 def test_default_folders_of_runs_started_in_one_second_are_distinct(tmp_path, monkeypatch, capsys):
     """Two runs started in the same second (the clock frozen): two folders, each with its own metrics."""
     monkeypatch.chdir(tmp_path)
@@ -70,6 +71,7 @@ def test_claiming_one_name_from_many_threads_gives_distinct_folders(tmp_path):
     assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == sorted(["same"] + [f"same-{i}" for i in range(2, 17)])
 
 
+@pytest.mark.slow
 def test_force_leaves_only_the_new_runs_files(tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["run", *SHORT, "--engine", "mujoco", "--out", str(out), "--json"]) == 0
@@ -128,6 +130,7 @@ def test_api_out_writes_only_when_asked(tmp_path):
         assert r3.artifacts["mcap"] == tmp_path / "a" / "run.mcap"
 
 
+@pytest.mark.slow
 def test_log_rate_above_the_control_rate_is_noted_and_the_effective_rate_recorded(tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["run", *SHORT, "--out", str(out), "--log-rate-hz", "5000", "--json", "--no-rrd"]) == 0
@@ -142,6 +145,7 @@ def test_log_rate_above_the_control_rate_is_noted_and_the_effective_rate_recorde
     assert "warning: log rate 5000 Hz is above the control rate 2000 Hz" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_json_carries_the_warnings(tmp_path, capsys):
     """Under --json the warnings (a start on the printed heading, a gamma below gamma_min) are in the JSON object,
     not lost."""

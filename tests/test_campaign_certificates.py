@@ -5,6 +5,7 @@ and recorded in summary.json."""
 
 from __future__ import annotations
 
+import pytest
 import json
 import math
 
@@ -42,6 +43,7 @@ def _sweep(tmp_path, capsys, kind="", engines='["analytic"]', factor="simulation
     return load_campaign(camp), out, json.loads((out / "summary.json").read_text(encoding="utf-8")), cap.err
 
 
+@pytest.mark.slow
 def test_an_lqr_campaign_carries_no_sqs_certificate_and_says_why(tmp_path, capsys):
     campaign, out, summary, _ = _sweep(tmp_path, capsys, kind='"controller.kind" = "lqr"')
     rows = read_results(out).to_pylist()
@@ -64,6 +66,7 @@ def test_an_lqr_campaign_carries_no_sqs_certificate_and_says_why(tmp_path, capsy
     assert round(own["max_closed_loop_real"], 2) == -50.27 and own["certified"] is True
 
 
+@pytest.mark.slow
 def test_an_sqs_campaign_carries_the_certificate_of_its_own_w_and_k(tmp_path, capsys):
     campaign, out, summary, _ = _sweep(tmp_path, capsys)
     rows = read_results(out).to_pylist()
@@ -88,6 +91,7 @@ def test_a_factor_every_engine_ignores_is_warned_about_and_recorded(tmp_path, ca
     assert len(set(t.column("max_dist_m").to_pylist())) == 1  # three frictions, one result: ignored indeed
 
 
+@pytest.mark.slow
 def test_a_factor_one_engine_reads_is_not_warned_about(tmp_path, capsys):
     _, _, summary, err = _sweep(tmp_path, capsys, engines='["analytic", "mujoco"]', factor="mujoco.wheel_friction",
                                 interval="[0.2, 1.0]")

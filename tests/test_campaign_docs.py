@@ -23,6 +23,7 @@ def test_the_committed_document_is_not_stale():
     assert robustness_doc.stale(REPO / "docs" / "robustness.md") == []
 
 
+@pytest.mark.slow
 def test_the_generator_on_a_small_campaign(tmp_path):
     text = robustness_doc.generate(None, tmp_path, workers=0, small=2, names=("control_period",))
     assert "## control_period" in text and "**Finding.**" in text
@@ -31,6 +32,7 @@ def test_the_generator_on_a_small_campaign(tmp_path):
     assert (tmp_path / "control_period" / "campaign.rrd").is_file()
 
 
+@pytest.mark.slow
 def test_the_generator_on_a_small_plant_campaign(tmp_path):
     text = robustness_doc.generate(None, tmp_path, workers=0, small=2, names=("motor_constants",))
     assert "## motor_constants" in text and "`K_m1 = N K_T / R_a` scales" in text
@@ -47,6 +49,7 @@ def test_every_shipped_campaign_is_in_the_document_and_the_readme():
         assert f"## {name}\n" in doc, name
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["payload_circle", "motor_constants", "wheel_radii"])
 def test_the_plant_campaigns_vary_the_plant_not_the_design(name):
     """Their factors are [plant] keys: one controller for every sample, and a plant that differs."""

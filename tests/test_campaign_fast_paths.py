@@ -321,6 +321,7 @@ def test_batch_analytic_over_many_chunks_is_the_one_run_engine(monkeypatch):
         assert r.metrics["time_at_supply_limit_s"] > 0.0
 
 
+@pytest.mark.slow
 def test_warm_up_compiles_both_kernels_for_the_types_a_batch_passes():
     """In a fresh process: after warm() each kernel holds exactly one compiled specialisation, and a batch
     run afterwards adds none (the warm-up's argument types are the batch's)."""

@@ -48,6 +48,7 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+@pytest.mark.slow
 def test_the_embedded_cluster_listens_on_loopback_only_and_says_nothing_when_8787_is_taken():
     holder = socket.socket()
     holder.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -83,6 +84,7 @@ def _recipe() -> list[list[str]]:
     return [shlex.split(ln)[1:] for ln in lines]
 
 
+@pytest.mark.slow
 def test_the_readme_cluster_recipe_listens_on_loopback_only(tmp_path):
     port, http = _free_port(), _free_port()
     sched, work = _recipe()

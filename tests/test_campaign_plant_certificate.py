@@ -154,6 +154,7 @@ def test_a_slope_enters_the_certificate(plan):
     assert slope["cert_max_eig"] != pytest.approx(nominal["cert_max_eig"], abs=1e-6)
 
 
+@pytest.mark.slow
 def test_sample_setup_keeps_every_field_of_the_nominal_setup():
     """A campaign on a base with another controller kind runs and labels that controller (not "sqs")."""
     with warnings.catch_warnings():
@@ -171,6 +172,7 @@ def test_sample_setup_keeps_every_field_of_the_nominal_setup():
             assert getattr(s, f.name) is getattr(parts.setup, f.name), f.name
 
 
+@pytest.mark.slow
 def test_a_sample_of_an_lqr_base_runs_what_wmr_mj_run_runs():
     """The sample's set-up on the analytic engine gives the trajectory of the scenario built alone (the LQR
     controller, the payload plant), bit for bit."""

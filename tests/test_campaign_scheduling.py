@@ -100,6 +100,7 @@ def _faults(env_trim: bool, fix: bool) -> tuple[str, int]:
     return setting, int(next(line.split()[1] for line in out if line.startswith("faults")))
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc malloc")
 def test_a_nanny_started_worker_reuses_freed_arrays_after_reuse_freed_memory():
     _, nanny = _faults(env_trim=True, fix=False)
@@ -113,6 +114,7 @@ def test_a_nanny_started_worker_reuses_freed_arrays_after_reuse_freed_memory():
     assert setting_plain == "False" and plain < nanny / 20
 
 
+@pytest.mark.slow
 def test_the_embedded_cluster_runs_without_the_profiler_and_restores_dask_config():
     pytest.importorskip("distributed")
     import dask
@@ -188,6 +190,7 @@ def test_a_batch_written_again_replaces_its_part_and_resume_sees_worker_parts(tm
     assert isinstance(w, PartWriter) and len(read_results(tmp_path / "out").to_pylist()) == 3
 
 
+@pytest.mark.slow
 def test_worker_writes_needs_workers_and_a_folder_they_can_write(tmp_path, capsys):
     pytest.importorskip("distributed")
     from wmr_mj.campaign.executor import DaskRunner
@@ -207,6 +210,7 @@ def test_worker_writes_needs_workers_and_a_folder_they_can_write(tmp_path, capsy
             runner.check_writable(str(tmp_path / "missing"))
 
 
+@pytest.mark.slow
 def test_a_row_holds_every_metric_of_the_run_it_reproduces(tmp_path, capsys):
     """The row of a MuJoCo sample against ``metrics.json`` of its reproducing ``wmr-mj run`` (the report's
     command): every metric of the run is a column, with the run's value (the campaign's plant reuse and compiled

@@ -107,6 +107,7 @@ def dask_cluster(tmp_path):
     log.close()
 
 
+@pytest.mark.slow
 def test_rows_say_what_the_certificate_predicted_and_what_physics_did(tmp_path, capsys):
     camp = _campaign(tmp_path)
     out = tmp_path / "serial"
@@ -146,6 +147,7 @@ def test_rows_say_what_the_certificate_predicted_and_what_physics_did(tmp_path, 
                 assert r[k] == m[k], (r["engine"], k)
 
 
+@pytest.mark.slow
 def test_a_raising_sample_is_an_error_row(tmp_path, capsys):
     extra = '[factors."mujoco.bodies.castor.inertia_kgm2"]\nvalues = [[1e-4, 1e-4, 1e-4], [1e-6, 1e-6, 1.0]]\n'
     camp = _campaign(tmp_path, samples=4, extra=extra)
@@ -164,6 +166,7 @@ def test_a_raising_sample_is_an_error_row(tmp_path, capsys):
     assert js["error"] == sum(r["engine"] == "mujoco" for r in bad)
 
 
+@pytest.mark.slow
 def test_the_same_rows_serially_on_the_local_cluster_and_on_an_external_cluster(tmp_path, capsys, dask_cluster):
     camp = _campaign(tmp_path, samples=6)
     outs = {}
@@ -188,6 +191,7 @@ def test_the_same_rows_serially_on_the_local_cluster_and_on_an_external_cluster(
     assert prov["runs"][-1]["mode"] == "scheduler"
 
 
+@pytest.mark.slow
 def test_resume_after_a_kill_has_no_duplicates_and_no_gaps(tmp_path, capsys):
     camp = _campaign(tmp_path, samples=12, engines='["mujoco"]', duration=2.0)
     out = tmp_path / "killed"
@@ -221,6 +225,7 @@ def test_resume_after_a_kill_has_no_duplicates_and_no_gaps(tmp_path, capsys):
     assert "holds a different campaign" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_sigterm_keeps_what_finished(tmp_path):
     camp = _campaign(tmp_path, samples=12, engines='["mujoco"]', duration=2.0)
     out = tmp_path / "term"
@@ -241,6 +246,7 @@ def test_sigterm_keeps_what_finished(tmp_path):
     assert not list(parts.glob(".*partial"))
 
 
+@pytest.mark.slow
 def test_a_killed_worker_loses_no_sample(tmp_path, capsys, dask_cluster):
     from distributed import Client
 

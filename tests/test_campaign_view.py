@@ -24,6 +24,9 @@ from servers import assert_port_closes
 from wmr_mj.cli import main
 from requirements_of_ci import skip_unless_ci_provides
 
+#: every test here shares runs made once for the module, which take seconds: the module is in the slow set
+pytestmark = pytest.mark.slow
+
 REPO = Path(__file__).resolve().parents[1]
 CAMPAIGN = """
 base = "paper_circle"

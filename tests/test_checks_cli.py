@@ -100,6 +100,7 @@ def test_report_refuses_to_overwrite_without_force(tmp_path, capsys, fake_collec
     assert "--force" in capsys.readouterr().err and out.read_text() == "keep me" and fake_collect == []
 
 
+@pytest.mark.slow
 def test_compare_sweep_prints_its_table_in_text_mode(tmp_path, capsys, monkeypatch):
     from wmr_mj.checks import compare
 
@@ -159,6 +160,7 @@ def test_python_m_aliases_give_the_same_one_line_errors(module, args, message):
     assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
 
 
+@pytest.mark.slow
 def test_control_rate_runs_and_reports_a_divergence_by_its_time(tmp_path, capsys):
     assert main(["control-rate", str(_scenario(tmp_path, 0.6)), "--periods-ms", "1,2", "--timesteps-ms", "1",
                  "--json", "--set", "design.n_points=20"]) == 0

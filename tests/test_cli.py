@@ -45,6 +45,7 @@ def test_design_json_contract(capsys):
     assert np.allclose(np.array(js["W"]), np.array(js["W"]).T)
 
 
+@pytest.mark.slow
 def test_run_json_contract_and_metrics_file(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["run", str(CIRCLE), "--engine", "analytic", "--out", str(out), "--json", "--no-mcap", "--no-rrd"]) == 0
@@ -61,6 +62,7 @@ def test_run_json_contract_and_metrics_file(tmp_path, capsys):
     assert "--force" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_run_without_scenario_from_any_directory(tmp_path):
     """The packaged default scenario works from a directory without scenarios/."""
     r = subprocess.run([sys.executable, "-m", "wmr_mj.cli", "run", "--out", str(tmp_path / "o"), "--json",
@@ -123,6 +125,7 @@ def test_bad_scenarios_give_one_line_error(case, tmp_path, capsys):
     assert "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_errors_through_the_console_entry_point_have_no_traceback(tmp_path):
     for args in (["run", str(tmp_path / "missing.toml")], ["run", "--engine", "warp"], ["design"],
                  ["run", str(CIRCLE), "--log-rate-hz", "-5", "--out", str(tmp_path / "x")]):
@@ -132,6 +135,7 @@ def test_errors_through_the_console_entry_point_have_no_traceback(tmp_path):
         assert len(r.stderr.strip().splitlines()) == 1, r.stderr
 
 
+@pytest.mark.slow
 def test_short_scenario_runs_and_prints_table(tmp_path, capsys):
     p = _write(tmp_path, SHORT)
     assert main(["run", str(p), "--out", str(tmp_path / "o"), "--no-mcap", "--no-rrd"]) == 0
@@ -192,6 +196,7 @@ def _long_scenario(tmp_path) -> Path:
     return sc
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("signame", ["SIGTERM", "SIGHUP"])
 def test_sigterm_and_sighup_finish_the_writers_like_ctrl_c(tmp_path, signame):
     """SIGTERM / SIGHUP to ``wmr-mj run`` of a 400 s scenario once its engine loop runs: exit 128 + signal,
@@ -249,6 +254,7 @@ def test_handlers_are_installed_only_during_a_command(tmp_path, capsys):
     assert [signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)] == before
 
 
+@pytest.mark.slow
 def test_fifo_as_scenario_or_recording_is_rejected_at_once(tmp_path):
     """A FIFO would block the reader forever: exit 2 with a one-line error naming the argument."""
     import os
@@ -268,6 +274,7 @@ def test_fifo_as_scenario_or_recording_is_rejected_at_once(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe", "rec"]  # no run folder made
 
 
+@pytest.mark.slow
 def test_inspect_against_errors_name_against_and_no_matching_engine_exits_2(tmp_path, capsys):
     from mcap.writer import Writer
 

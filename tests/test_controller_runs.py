@@ -27,6 +27,9 @@ from wmr_mj.engines.mujoco_engine import MujocoEngine
 from wmr_mj.engines.setup import build_closed_loop
 from wmr_mj.scenario import load_scenario
 
+#: every test here shares runs made once for the module, which take seconds: the module is in the slow set
+pytestmark = pytest.mark.slow
+
 REPO = Path(__file__).resolve().parents[1]
 KINDS = ("sqs", "sqs_pose", "lqr", "kanayama", "pid_wheels")
 

@@ -39,6 +39,7 @@ def _meas(k, q_r, q_l, w_r, w_l):
     return m
 
 
+@pytest.mark.slow
 def test_lqr_gain_at_a_nominal_point_is_the_riccati_solution(ellipse_setup):
     ctx = ellipse_setup.context
     lqr = SHIPPED["lqr"](ctx, max_angle_error_rad=0.02, max_rate_error_rad_s=0.4, max_voltage_v=30.0)
@@ -61,6 +62,7 @@ def test_lqr_gain_at_a_nominal_point_is_the_riccati_solution(ellipse_setup):
     assert cert["certified"] and cert["max_closed_loop_real"] < 0 and cert["max_sampled_spectral_radius"] < 1
 
 
+@pytest.mark.slow
 def test_lqr_scalar_law_equals_its_linear_law(ellipse_setup):
     ctx = ellipse_setup.context
     lqr = SHIPPED["lqr"](ctx)

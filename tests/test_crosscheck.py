@@ -57,6 +57,7 @@ def test_open_loop_agreement_at_default_contact_settings(profile, circle_setup):
     assert abs(diff.heading_drift_rad) < 0.01
 
 
+@pytest.mark.slow
 def test_compare_json_contract(tmp_path, capsys):
     """`wmr-mj compare --json` on a 3 s circle: the three checks with the keys scripts rely on."""
     import json

@@ -23,6 +23,7 @@ def test_the_fingerprints_are_those_of_the_locked_environment():
     assert REF["environment"]["mujoco"] == pins["mujoco"] and REF["environment"]["numpy"] == pins["numpy"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("label,scenario,overrides,engine", RUNS, ids=[r[0] for r in RUNS])
 def test_default_run_is_bit_for_bit_unchanged(label, scenario, overrides, engine):
     here = environment()

@@ -59,6 +59,7 @@ def test_figures_by_default_with_matplotlib_and_on_request_only_with_it(tmp_path
     assert js["warnings"] == [] and sum(k.startswith("figure_") for k in js["artifacts"]) == 4
 
 
+@pytest.mark.slow
 def test_the_printed_heading_is_reported_by_design_and_warned_only_when_a_run_starts_on_it(tmp_path, capsys):
     assert main(["design", "paper_ellipse", "--json"]) == 0
     gh = json.loads(capsys.readouterr().out)["given_heading"]
@@ -127,6 +128,7 @@ def test_view_without_a_display_says_to_use_web(tmp_path, monkeypatch, capsys):
     assert json.loads(capsys.readouterr().out) == {"rrd": str(tmp_path / "run.rrd"), "viewer": "native", "exit_code": 0}
 
 
+@pytest.mark.slow
 def test_a_viewer_that_cannot_open_a_window_is_one_line_and_listens_on_loopback(tmp_path, monkeypatch, capsys):
     """With a display that does not exist the real viewer fails in winit: one line, exit 1; the viewer it started
     was told to bind 127.0.0.1 (not Rerun's default 0.0.0.0)."""

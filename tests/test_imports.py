@@ -47,6 +47,7 @@ SHORT = '[simulation]\nduration_s = 0.2\n[design]\nn_points = 10\n'
     (["run", "SHORT", "--no-mcap", "--no-rrd", "--no-figures", "--out", "r"], ("mujoco", "rerun", "foxglove", "mcap", "pandas",
                                                                "matplotlib")),
 ])
+@pytest.mark.slow
 def test_commands_load_only_what_they_use(tmp_path, args, never):
     (tmp_path / "short.toml").write_text(SHORT)
     args = [str(tmp_path / "short.toml") if a == "SHORT" else a for a in args]
@@ -54,6 +55,7 @@ def test_commands_load_only_what_they_use(tmp_path, args, never):
     assert not loaded & set(never), f"wmr-mj {' '.join(args)} loaded {sorted(loaded & set(never))}"
 
 
+@pytest.mark.slow
 def test_inspect_loads_no_numerics_it_does_not_use(tmp_path):
     (tmp_path / "short.toml").write_text(SHORT)
     from wmr_mj.cli import main
@@ -65,6 +67,7 @@ def test_inspect_loads_no_numerics_it_does_not_use(tmp_path):
 
 @pytest.mark.xfail(strict=True, reason="the Rerun recording draws the robot from a compiled MuJoCo model even for "
                                        "analytic runs (wmr_mj.recording.writer -> wmr_mj.plant.geometry.robot_geometry)")
+@pytest.mark.slow
 def test_an_analytic_run_with_recordings_compiles_no_mujoco_model(tmp_path):
     (tmp_path / "short.toml").write_text(SHORT)
     loaded = _loaded(tmp_path, "run", str(tmp_path / "short.toml"), "--out", "r")

@@ -16,6 +16,7 @@ def _cli(*args, cwd=None):
                           timeout=900)
 
 
+@pytest.mark.slow
 def test_league_json_files_and_figures(tmp_path):
     out = tmp_path / "lg"
     r = _cli("league", "line", "paper_circle", "--controllers", "sqs,kanayama", "--engine", "both", "--json",
@@ -52,6 +53,7 @@ def test_league_json_files_and_figures(tmp_path):
     assert r.returncode == 2 and "--force" in r.stderr
 
 
+@pytest.mark.slow
 def test_league_document_regenerates_and_checks(tmp_path):
     doc = tmp_path / "league.md"
     args = ["league", "--doc", str(doc), "--controllers", "sqs,sqs_pose", "--no-recordings",

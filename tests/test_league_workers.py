@@ -4,6 +4,7 @@ workers write each entry's files."""
 
 from __future__ import annotations
 
+import pytest
 import json
 import subprocess
 import sys
@@ -22,6 +23,7 @@ def _comparable(row: dict, out) -> dict:
     return r
 
 
+@pytest.mark.slow
 def test_workers_2_gives_the_rows_of_serial(tmp_path):
     args = ["league", "line", "paper_circle", "--controllers", "sqs,kanayama,lqr", "--engine", "both", "--json",
             "--set", "simulation.duration_s=0.5"]

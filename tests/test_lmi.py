@@ -171,6 +171,7 @@ def test_sampled_limit_of_an_integrator_is_two_over_k():
     assert ps.max_period_s == pytest.approx(2 / 50.0, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_sampled_limit_of_one_lti_model_equals_its_spectral_radius_limit():
     """Double integrator with PD feedback: the certified period equals the period at which the ZOH
     closed loop's spectral radius reaches 1, found here by a scan with numpy eigenvalues only."""
@@ -226,6 +227,7 @@ def test_outer_polygon_contains_every_point():
         assert res.status == 0
 
 
+@pytest.mark.slow
 def test_reduced_decay_rate_equals_full_one():
     rng = np.random.default_rng(1)
     w = rng.uniform(-1, 1, (120, 2))

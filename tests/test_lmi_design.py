@@ -50,6 +50,7 @@ def test_paper_gain_decay_rate_and_paper_W(circle):
     assert a_paper == pytest.approx(1.575, abs=2e-3)
 
 
+@pytest.mark.slow
 def test_sampled_limit_agrees_with_the_control_rate_study(circle):
     from wmr_mj.checks.control_rate import linear_limit_s
 
@@ -184,6 +185,7 @@ def _cli(*args):
     return subprocess.run([sys.executable, "-m", "wmr_mj.cli", *args], capture_output=True, text=True, env=env)
 
 
+@pytest.mark.slow
 def test_design_max_control_period_json():
     import json
 
@@ -220,6 +222,7 @@ def test_bad_design_options_exit_2():
     assert p.returncode == 2 and p.stderr.startswith("wmr-mj: error:") and "Traceback" not in p.stderr
 
 
+@pytest.mark.slow
 def test_certificates_report_refuses_to_overwrite_and_check_needs_a_file(tmp_path):
     import os
 
@@ -284,6 +287,7 @@ def test_bad_method_option_exits_2():
     assert p.returncode == 2 and p.stderr.startswith("wmr-mj: error: design.peak_feedback_v") and "Traceback" not in p.stderr
 
 
+@pytest.mark.slow
 def test_paper_ellipse_gain_is_sampled_unstable_at_a_corner_of_its_continuous_box():
     """The corner docs/certificates.md reports: certified in continuous time (inside the joint box the
     search certifies), yet its ZOH closed loop at 0.5 ms is unstable; the spectral radius is recomputed here."""

@@ -179,6 +179,7 @@ def test_bench_json_keys(tmp_path, capsys, circle_scenario):
     assert r["physics_steps"] == 1000
 
 
+@pytest.mark.slow
 def test_run_saves_the_compiled_model_beside_its_outputs(tmp_path, capsys, circle_scenario):
     from wmr_mj.cli import main
 

@@ -11,6 +11,7 @@ from hand_design import gamma_by_bisection, hand_linear_model, hand_W
 from wmr_mj.design import build_reference, design_for, nominal_times
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("duration_s, n_points", [(50.0, 500), (30.0, 7), (125.0, 250), (20.0, 2)])
 def test_nominal_points_span_the_run(ellipse_scenario, duration_s, n_points):
     sc = ellipse_scenario.with_overrides(simulation={"duration_s": duration_s}, design={"n_points": n_points})

@@ -16,6 +16,7 @@ def _run(tmp_path, name, *extra):
     return out / "run.mcap"
 
 
+@pytest.mark.slow
 def test_against_reports_the_offset_between_two_runs(tmp_path, capsys):
     a = _run(tmp_path, "a")
     b = _run(tmp_path, "b", "--set", "simulation.initial_offset_y_m=0.03")
@@ -36,6 +37,7 @@ def test_against_reports_the_offset_between_two_runs(tmp_path, capsys):
     assert same["max_abs_diff_dist_m"] == 0.0 and same["max_abs_diff_voltage_v"] == 0.0
 
 
+@pytest.mark.slow
 def test_against_a_missing_file_is_a_one_line_error(tmp_path, capsys):
     a = _run(tmp_path, "a")
     capsys.readouterr()

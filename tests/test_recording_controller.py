@@ -14,6 +14,9 @@ from mcap.reader import make_reader
 import wmr_mj as wm
 from wmr_mj.cli import main
 
+#: every test here shares runs made once for the module, which take seconds: the module is in the slow set
+pytestmark = pytest.mark.slow
+
 LQR_SET = ["--set", "controller.kind=lqr", "--set", "controller.lqr.max_voltage_v=20",
            "--set", "controller.lqr.max_rate_error_rad_s=0.25"]
 LQR_PARAMS = {"max_angle_error_rad": 0.01, "max_rate_error_rad_s": 0.25, "max_voltage_v": 20.0}

@@ -49,6 +49,7 @@ def test_four_figures_of_two_engines(circle_setup, tmp_path):
         assert img[..., :3].std() > 0.05  # not blank
 
 
+@pytest.mark.slow
 def test_run_writes_figures_and_notes_when_matplotlib_is_missing(tmp_path, capsys, monkeypatch):
     out = tmp_path / "with"
     assert main(["run", "--set", "simulation.duration_s=1.0", "--out", str(out), "--json", "--no-mcap", "--no-rrd"]) == 0

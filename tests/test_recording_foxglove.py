@@ -204,6 +204,7 @@ def scene_messages(path: Path, topic: str) -> list[tuple[int, dict]]:
     return [(m.log_time, json.loads(m.data)) for _, c, m in all_messages(path) if c.topic == topic]
 
 
+@pytest.mark.slow
 def test_every_message_of_a_one_engine_run_is_valid(circle_setup, tmp_path):
     from wmr_mj.engines.analytic import AnalyticEngine
 
@@ -216,6 +217,7 @@ def test_every_message_of_a_one_engine_run_is_valid(circle_setup, tmp_path):
                       "foxglove.SceneUpdate": 1 + 1 + 31}
 
 
+@pytest.mark.slow
 def test_every_message_of_a_both_engines_run_is_valid(both_run):
     _, _, out, _ = both_run
     counts = check_every_message(out / "run.mcap")

@@ -90,6 +90,7 @@ def test_existing_output_folder_is_not_overwritten(tmp_path, capsys):
     assert (out / "run.mcap").read_bytes() == b"an earlier recording"
 
 
+@pytest.mark.slow
 def test_sigint_during_a_run_leaves_readable_recordings(tmp_path):
     """A real Ctrl-C: SIGINT to ``wmr-mj run`` of a 400 s scenario once its progress bar moves; exit 130,
     metrics.json, run.mcap and run.rrd of the part that ran."""

@@ -92,6 +92,7 @@ def test_every_channel_has_a_registered_jsonschema(run100):
     }
 
 
+@pytest.mark.slow
 def test_messages_validate_against_their_schemas(run100):
     """Every message against its channel's schema; the Foxglove ones also against our copy of Foxglove's schema."""
     out, _ = run100
@@ -152,6 +153,7 @@ def test_pose_and_transform_follow_the_conventions(run100, circle_scenario):
         assert v["commanded_v"][side] == pytest.approx(v["feedforward_v"][side] + v["feedback_v"][side], rel=1e-12)
 
 
+@pytest.mark.slow
 def test_metrics_from_the_log_equal_metrics_json_when_every_tick_is_logged(run_all_ticks):
     out, metrics = run_all_ticks
     rec = read_recording(out / "run.mcap")

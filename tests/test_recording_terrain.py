@@ -32,6 +32,7 @@ def _static(path, entity):
     return None
 
 
+@pytest.mark.slow
 def test_height_field_is_drawn_where_the_robot_rolls(rough_run):
     sc = load_scenario("circle_rough")
     drawing = terrain_drawing(sc)
@@ -60,6 +61,7 @@ def test_height_field_is_drawn_where_the_robot_rolls(rough_run):
     assert len(tris["indices"]) == drawing.triangles.size and len(tris["colors"]) == len(pts)
 
 
+@pytest.mark.slow
 def test_friction_patches_are_drawn_with_their_friction(tmp_path):
     out = tmp_path / "ice"
     assert main(["run", "ellipse_ice_strip", "--engine", "mujoco", "--out", str(out), "--json", "--no-mcap",

@@ -135,6 +135,7 @@ def _show(viewer, rrd: Path, screenshot: Path, end_s: float):
     return viewer.get_state()
 
 
+@pytest.mark.slow
 def test_each_recording_opens_with_its_own_layout_and_no_view_reports_an_error(viewer, recordings, tmp_path):
     keep = os.environ.get("WMR_MJ_VIEWER_SCREENSHOTS")
     shots = Path(keep) if keep else tmp_path

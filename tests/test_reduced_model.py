@@ -51,6 +51,7 @@ def _args(p: RobotParams, phi, wr, wl):
     return (p.m_kg, p.K_r_kgm, p.I_kgm2, p.I_w_kgm2, p.b_m, p.r_m, p.d_m, phi, wr, wl)
 
 
+@pytest.mark.slow
 def test_mass_matrix_and_coriolis_match_symbolic_projection(symbolic):
     MR_f, CR_f = symbolic
     model = ReducedModel(PAPER_PARAMS, "corrected")

@@ -12,6 +12,9 @@ import rerun as rr
 import wmr_mj as wm
 from wmr_mj.cli import main
 
+#: every test here shares runs made once for the module, which take seconds: the module is in the slow set
+pytestmark = pytest.mark.slow
+
 KINDS = ("sqs", "kanayama", "lqr")
 ROBOTS = [f"{k}_{e}" for k in KINDS for e in ("analytic", "mujoco")]
 

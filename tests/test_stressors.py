@@ -183,6 +183,7 @@ def test_dcmotor_without_inductance_is_the_quasi_static_motor():
         assert np.max(np.hypot(*(a.pose[:, :2] - b.pose[:, :2]).T)) < 1e-9
 
 
+@pytest.mark.slow
 def test_dcmotor_with_inductance_agrees_between_engines_and_records_the_current():
     """L = 5 mH (L/R = 1.05 ms): open loop the engines agree as with the quasi-static motor; the current is
     recorded on both and follows the motor law's (V - K_b N theta')/R_a for slow voltages (the chirp)."""
@@ -330,6 +331,7 @@ def test_rough_ground_is_the_generated_field():
 
 
 # ------------------------------------------------------------------ what ran is recorded
+@pytest.mark.slow
 def test_metrics_and_recording_say_which_plant_ran(tmp_path):
     from mcap.reader import make_reader
 

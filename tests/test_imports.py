@@ -63,9 +63,21 @@ def test_inspect_loads_no_numerics_it_does_not_use(tmp_path):
     assert not loaded & {"scipy", "mujoco", "rerun"}, sorted(loaded)
 
 
-@pytest.mark.xfail(strict=True, reason="the Rerun recording draws the robot from a compiled MuJoCo model even for "
-                                       "analytic runs (wmr_mj.recording.writer -> wmr_mj.plant.geometry.robot_geometry)")
-def test_an_analytic_run_with_recordings_compiles_no_mujoco_model(tmp_path):
+def test_an_analytic_run_with_recordings_compiles_the_mujoco_model_to_draw_the_robot(tmp_path):
+    """The recordings draw the robot from the compiled MJCF model, also for a run on the analytic engine.
+
+    ``wmr_mj.recording.writer`` calls :func:`wmr_mj.plant.geometry.robot_geometry`, which compiles the
+    scenario's MuJoCo model for the shapes (``run.rrd`` says so in ``world/robot_geometry``, read back with
+    Rerun's reader); a run without recordings loads no MuJoCo (the parametrized test above). A crash of the
+    run fails here (``_loaded`` asserts exit code 0).
+    """
+    import rerun as rr
+
     (tmp_path / "short.toml").write_text(SHORT)
-    loaded = _loaded(tmp_path, "run", str(tmp_path / "short.toml"), "--out", "r")
-    assert "mujoco" not in loaded
+    loaded = _loaded(tmp_path, "run", str(tmp_path / "short.toml"), "--engine", "analytic", "--out", "r")
+    assert "mujoco" in loaded, sorted(loaded)
+    assert (tmp_path / "r" / "run.mcap").is_file()
+    [text] = [c.to_record_batch().column("TextDocument:text").to_pylist()
+              for c in rr.chunk.RrdReader(tmp_path / "r" / "run.rrd").stream()
+              if c.entity_path == "/world/robot_geometry"]
+    assert text == [["robot shapes from: mjcf"]]

@@ -3,14 +3,22 @@ short open-loop run of both engines (issue: model-vs-physics cross-check)."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
 from wmr_mj.checks.open_loop import run_open_loop
+from wmr_mj.engines.setup import build_closed_loop
 from wmr_mj.model.reduced_model import ReducedModel
 from wmr_mj.checks.structural import structural_check
 
 mujoco = pytest.importorskip("mujoco")
+
+#: Structural agreement of the design robot's MJCF and its reduced model, relative: measured 6.8e-15 (mass matrix)
+#: and 1.5e-13 (bias) over 1000 states; a builder that wrote the chassis inertial to 6 digits, as mjcf/wmr.xml
+#: does, gives 1.2e-7.
+STRUCTURAL_REL_TOL = 1e-12
 
 
 @pytest.fixture(scope="module")
@@ -24,8 +32,8 @@ def test_structural_corrected_model_equals_mujoco(ball_model, circle_scenario):
     r = structural_check(ball_model, circle_scenario.robot, ReducedModel(circle_scenario.robot, "corrected"),
                          n_states=1000)
     assert r.n_states == 1000
-    assert r.max_rel_err_mass <= 1e-6
-    assert r.max_rel_err_bias <= 1e-6
+    assert r.max_rel_err_mass < STRUCTURAL_REL_TOL
+    assert r.max_rel_err_bias < STRUCTURAL_REL_TOL
     # the states cover the paper's speeds and beyond
     assert r.speed_rad_s.max() > 20 and r.turn_rate_rad_s.max() > 5
 
@@ -33,7 +41,7 @@ def test_structural_corrected_model_equals_mujoco(ball_model, circle_scenario):
 def test_structural_printed_model_fails(ball_model, circle_scenario):
     r = structural_check(ball_model, circle_scenario.robot, ReducedModel(circle_scenario.robot, "paper_as_printed"),
                          n_states=1000)
-    assert r.max_rel_err_mass <= 1e-6  # the printed inertia matrix is right
+    assert r.max_rel_err_mass < STRUCTURAL_REL_TOL  # the printed inertia matrix is right
     assert r.max_rel_err_bias > 0.5  # the printed C is not
     bins = r.by_speed()
     assert all(b["max_rel_err_bias"] > 0.1 for b in bins if b["n"] > 10)
@@ -48,13 +56,44 @@ def test_structural_check_detects_a_wrong_plant(circle_scenario):
     assert r.max_rel_err_mass > 1e-2
 
 
-@pytest.mark.parametrize("profile", ["scenario_ff", "chirp", "step_turn"])
+#: Open-loop bounds per profile over 5 s, MuJoCo against the analytic engine, about 3x the values measured in the
+#: locked environment: (RMS/peak wheel-rate difference, final COM distance [m], |final heading difference| [rad]).
+OPEN_LOOP_BOUNDS = {
+    "scenario_ff": (2e-6, 3e-4, 3e-6),    # measured 6.6e-7, 9.3e-5 m, 7.9e-7 rad
+    "chirp": (1.2e-3, 1.5e-5, 1.5e-4),    # measured 3.7e-4, 5.1e-6 m, 5.1e-5 rad
+    "step_turn": (8e-4, 1e-4, 3e-5),      # measured 2.5e-4, 3.0e-5 m, 9.6e-6 rad
+}
+
+
+def _open_loop_excess(diff, profile) -> dict[str, float]:
+    """Each measure of ``diff`` over its bound of ``OPEN_LOOP_BOUNDS``, as the ratio measure/bound."""
+    rms_rel, drift_m, heading_rad = OPEN_LOOP_BOUNDS[profile]
+    ratios = {"wheel_rate_rms_rel": diff.wheel_rate_rms_rel / rms_rel, "pose_drift_m": diff.pose_drift_m / drift_m,
+              "heading_drift_rad": abs(diff.heading_drift_rad) / heading_rad}
+    return {k: v for k, v in ratios.items() if v >= 1.0}
+
+
+@pytest.mark.parametrize("profile", list(OPEN_LOOP_BOUNDS))
 def test_open_loop_agreement_at_default_contact_settings(profile, circle_setup):
     diff, a, m = run_open_loop(circle_setup, profile, duration_s=5.0)
     assert m.completed and a.completed and len(m) == len(a) == 10001
-    assert diff.wheel_rate_rms_diff <= 0.01 * diff.wheel_rate_peak
-    assert diff.pose_drift_m < 0.02
-    assert abs(diff.heading_drift_rad) < 0.01
+    assert not _open_loop_excess(diff, profile), diff
+
+
+@pytest.mark.parametrize("profile", list(OPEN_LOOP_BOUNDS))
+def test_open_loop_bounds_reject_a_platform_one_percent_heavier_in_mujoco(profile, circle_setup, circle_scenario):
+    """Negative control: with the chassis 1 % heavier in the MuJoCo plant only, some bound of the profile fails.
+
+    Measured ratios to the bounds: scenario_ff 7.6 (RMS/peak), 1.6 (drift), 80 (heading); chirp 1.5 (drift);
+    step_turn 3.5 (heading).
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        heavy = build_closed_loop(circle_scenario.with_overrides(
+            mujoco={"bodies": {"chassis": {"mass_kg": 1.01 * circle_scenario.robot.m_p_kg}}}))
+    diff, _, m = run_open_loop(circle_setup, profile, duration_s=5.0, mujoco_setup=heavy)
+    assert m.completed
+    assert _open_loop_excess(diff, profile), diff
 
 
 def test_compare_json_contract(tmp_path, capsys):
@@ -69,7 +108,8 @@ def test_compare_json_contract(tmp_path, capsys):
     assert main(["compare", str(sc), "--json"]) == 0
     js = json.loads(capsys.readouterr().out)
     s = js["structural"]
-    assert s["n_states"] == 1000 and s["max_rel_err_mass"] <= 1e-6 and s["max_rel_err_bias"] <= 1e-6
+    assert s["n_states"] == 1000
+    assert s["max_rel_err_mass"] < STRUCTURAL_REL_TOL and s["max_rel_err_bias"] < STRUCTURAL_REL_TOL
     assert s["paper_as_printed"]["max_rel_err_bias"] > 0.5
     for prof, r in js["open_loop"].items():
         for k in ("wheel_rate_rms_diff", "wheel_rate_max_diff", "pose_drift_m"):
@@ -100,7 +140,8 @@ def test_structural_section_keeps_overrides_when_it_switches_to_the_ball_castor(
 
     sc = apply_overrides(circle_scenario, ["mujoco.castor=swivel", "robot.m_p_kg=40"])
     s = structural_section(sc, n_states=50)
-    assert s["max_rel_err_mass"] <= 1e-6 and s["max_rel_err_bias"] <= 1e-6
+    # measured 6.9e-15 (mass) and 6.3e-15 (bias)
+    assert s["max_rel_err_mass"] < STRUCTURAL_REL_TOL and s["max_rel_err_bias"] < STRUCTURAL_REL_TOL
 
 
 @pytest.mark.parametrize("name", ["circle_unequal_wheels", "circle_payload", "circle_unequal_motors"])

@@ -33,20 +33,66 @@ def test_envelope_keeps_the_extremes_in_time_order():
     assert [a.tolist() for a in envelope(short, short)] == [short.tolist(), short.tolist()]
 
 
-def test_four_figures_of_two_engines(circle_setup, tmp_path):
+def _rgb(colour: int) -> np.ndarray:
+    return np.array([(colour >> 16) & 255, (colour >> 8) & 255, colour & 255]) / 255.0
+
+
+def _is_band_of(y_drawn, y, t_drawn, t):
+    """Whether a drawn line (envelope of ``(t, y)``) keeps ``y``'s extremes, takes only values of ``y`` and spans
+    the run in time order."""
+    return (y_drawn.max() == y.max() and y_drawn.min() == y.min() and np.isin(y_drawn, y).all()
+            and t_drawn[0] == t[0] and t_drawn[-1] == t[-1] and np.all(np.diff(t_drawn) >= 0))
+
+
+def test_four_figures_draw_each_engines_series(circle_setup, tmp_path, monkeypatch):
+    """Each figure draws both engines' data (checked on matplotlib's lines before saving) and shows each engine's
+    colour outside the legend (counted in the PNG as read back)."""
     import matplotlib.image as mpimg
+
+    from wmr_mj.recording import figures
+    from wmr_mj.recording.style import engine_colour
 
     ts = AnalyticEngine().run(circle_setup).truncated(4001)
     other = ts.truncated(len(ts))
     other.engine = "mujoco"
     other.pose = ts.pose + np.array([0.05, 0.0, 0.0])  # drawn apart from the first
+    other.voltage = ts.voltage + 1.0
+    drawn = {}
+    save = figures._save
+    monkeypatch.setattr(figures, "_save", lambda fig, path: (drawn.__setitem__(path.name, fig), save(fig, path))[1])
     paths = write_tracking_figures({"analytic": ts, "mujoco": other}, tmp_path / "fig", "paper_circle")
     assert [p.name for p in paths] == list(FIGURE_NAMES)
     assert sorted(p.name for p in (tmp_path / "fig").iterdir()) == sorted(FIGURE_NAMES)  # nothing .partial
+
+    lines = {name: {ln.get_label(): ln.get_xydata() for ln in fig.axes[0].get_lines()} for name, fig in drawn.items()}
+    path = lines["path_xy.png"]  # 4001 ticks: every tick drawn
+    np.testing.assert_array_equal(path["reference"], ts.ref_pose[:, :2])
+    np.testing.assert_array_equal(path["analytic: actual"], ts.pose[:, :2])
+    np.testing.assert_array_equal(path["mujoco: actual"], ts.pose[:, :2] + [0.05, 0.0])
+    for name, label, series in [("tracking_error_xy.png", "x error", "ex_m"),
+                                ("tracking_error_xy.png", "y error", "ey_m"),
+                                ("distance_error.png", "distance error", "dist_m")]:
+        for e, s in (("analytic", ts), ("mujoco", other)):
+            xy = lines[name][f"{e}: {label}"]
+            assert _is_band_of(xy[:, 1], getattr(s, series), xy[:, 0], s.t), (name, e, label)
+    assert lines["tracking_error_xy.png"]["mujoco: x error"][:, 1].min() > 0.04  # the 5 cm offset
+    for e, s in (("analytic", ts), ("mujoco", other)):
+        for j, side in enumerate(("right", "left")):
+            xy = lines["voltage.png"][f"{e}: {side} commanded"]
+            assert _is_band_of(xy[:, 1], s.voltage[:, j], xy[:, 0], s.t), (e, side)
+
     for p in paths:
-        img = mpimg.imread(p)
-        assert img.ndim == 3 and img.shape[0] > 300 and img.shape[1] > 500
-        assert img[..., :3].std() > 0.05  # not blank
+        img = mpimg.imread(p)[..., :3]
+        assert img.shape[0] > 300 and img.shape[1] > 500
+        outside_legend = np.ones(img.shape[:2], bool)
+        bb = drawn[p.name].axes[0].get_legend().get_window_extent()  # display pixels, origin bottom left
+        h = img.shape[0]
+        rows, cols = slice(int(h - bb.y1), int(np.ceil(h - bb.y0)) + 1), slice(int(bb.x0), int(np.ceil(bb.x1)) + 1)
+        outside_legend[rows, cols] = False
+        for e in ("analytic", "mujoco"):
+            # measured 340 to 1099 pixels per engine and figure; the legend alone shows at most 14
+            ink = int(((np.abs(img - _rgb(engine_colour(e))).sum(axis=-1) < 0.25) & outside_legend).sum())
+            assert ink > 100, (p.name, e, ink)
 
 
 def test_run_writes_figures_and_notes_when_matplotlib_is_missing(tmp_path, capsys, monkeypatch):

@@ -72,16 +72,22 @@ def test_feedforward_and_feedback_parts_sum_to_command(circle_run):
     assert np.allclose(circle_run.voltage_ff + circle_run.voltage_fb, circle_run.voltage, atol=1e-9)
 
 
-def test_initial_offset_is_corrected_by_feedback(circle_scenario):
-    """Starting 5 cm off the path, wheel-angle feedback cannot see the pose error: the COM error stays
-    (the paper's controller feeds back wheel angles only), but the wheels track."""
-    sc = circle_scenario.with_overrides(simulation={"duration_s": 5.0, "initial_offset_x_m": 0.05})
+def test_initial_offset_is_invisible_to_wheel_angle_feedback(circle_scenario):
+    """Starting 5 cm off the path, wheel-angle feedback cannot see the pose error (the paper's controller feeds
+    back wheel angles only): the run is the nominal run translated by the offset, the COM error stays 5 cm and
+    the wheels track as in the nominal run."""
+    sc0 = circle_scenario.with_overrides(simulation={"duration_s": 5.0})
+    sc = sc0.with_overrides(simulation={"initial_offset_x_m": 0.05})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ts = AnalyticEngine().run(build_closed_loop(sc))
+        nominal = AnalyticEngine().run(build_closed_loop(sc0))
+    # the same wheel history and the nominal pose moved by (0.05 m, 0): measured 0 and 2.6e-16 m
+    np.testing.assert_array_equal(ts.q2, nominal.q2)
+    np.testing.assert_allclose(ts.pose, nominal.pose + [0.05, 0.0, 0.0], rtol=0, atol=1e-12)
     assert ts.dist_m[0] == pytest.approx(0.05, abs=1e-12)
-    assert abs(ts.dist_m[-1] - 0.05) < 0.01
-    assert np.max(np.abs(ts.q2 - ts.q2_ref)) < 1e-3
+    assert np.max(np.abs(ts.dist_m - 0.05)) < 3e-5  # measured 1.06e-5 m (the tracking error of S), bound 3x
+    assert np.max(np.abs(ts.q2 - ts.q2_ref)) < 1e-4  # measured 3.7e-5 rad, bound 3x
 
 
 def test_paper_as_printed_variant_runs(circle_scenario):

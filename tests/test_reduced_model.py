@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import sympy as sp
+from hand_design import hand_mass_matrix
 from scipy.integrate import solve_ivp
 
 from wmr_mj.model.params import PAPER_PARAMS, RobotParams
@@ -72,10 +73,14 @@ def test_mass_matrix_and_coriolis_match_symbolic_projection(symbolic):
     assert worst_printed > 1.0
 
 
-def test_printed_inertia_matrix_is_right():
-    """M_11, M_12 as printed equal the corrected ones (same code path, checked against T = 1/2 v^T M v)."""
+@pytest.mark.parametrize("variant", ["paper_as_printed", "corrected"])
+def test_printed_inertia_matrix_is_right(variant):
+    """M_11, M_12 of each variant equal eq. (17) as printed, typed out with the printed numbers
+    (``hand_design.hand_mass_matrix``), and give the kinetic energy of the body quantities
+    T = 1/2 m |v_S|^2 - K_r w v_S,lat + 1/2 I w^2 + 1/2 I_w (w_r^2 + w_l^2)."""
     p = PAPER_PARAMS
-    model = ReducedModel(p)
+    model = ReducedModel(p, variant)
+    np.testing.assert_allclose(model.mass_matrix_torque, hand_mass_matrix(), rtol=1e-14, atol=0)  # measured: equal
     wr, wl = 3.0, -1.0
     v, w = 0.5 * p.r_m * (wr + wl), p.h * (wr - wl)
     # kinetic energy from body quantities: translation of S plus rotation about S

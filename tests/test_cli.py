@@ -241,12 +241,39 @@ def test_sigterm_and_sighup_finish_the_writers_like_ctrl_c(tmp_path, signame):
     assert rows == n
 
 
-def test_handlers_are_installed_only_during_a_command(tmp_path, capsys):
+def test_handlers_are_installed_only_during_a_command(tmp_path, capsys, monkeypatch):
+    """While a command runs, SIGTERM and SIGHUP (and SIGINT, when Python's default handler is in place) have the
+    CLI's handler, which turns the signal into an interrupt (exit 128 + the signal); afterwards the previous
+    handlers are back."""
     import signal
 
-    before = [signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)]
+    import wmr_mj.api
+
+    sigs = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+    before = [signal.getsignal(s) for s in sigs]
+    during = {}
+    real_design = wmr_mj.api.design
+
+    def design(sc):
+        during.update({s: signal.getsignal(s) for s in sigs})
+        return real_design(sc)
+
+    monkeypatch.setattr(wmr_mj.api, "design", design)
     assert main(["design", str(CIRCLE), "--json"]) == 0
-    assert [signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)] == before
+    assert [signal.getsignal(s) for s in sigs] == before
+    handler = during[signal.SIGTERM]
+    assert callable(handler) and handler not in before
+    assert during[signal.SIGHUP] is handler
+    assert during[signal.SIGINT] is (handler if before[0] is signal.default_int_handler else before[0])
+
+    def design_stopped_by_sigterm(sc):
+        signal.getsignal(signal.SIGTERM)(signal.SIGTERM, None)  # as if the signal arrived during the design
+
+    monkeypatch.setattr(wmr_mj.api, "design", design_stopped_by_sigterm)
+    capsys.readouterr()
+    assert main(["design", str(CIRCLE), "--json"]) == 128 + signal.SIGTERM
+    assert "wmr-mj: interrupted" in capsys.readouterr().err
+    assert [signal.getsignal(s) for s in sigs] == before
 
 
 def test_fifo_as_scenario_or_recording_is_rejected_at_once(tmp_path):

@@ -60,24 +60,32 @@ def _samples(q2dot, q2ddot, q2=None) -> ReferenceSamples:
 
 @pytest.mark.parametrize("variant", ["corrected", "paper_as_printed"])
 def test_feedforward_voltages_of_the_robot_by_hand(variant):
-    """Eq. (28) on the robot: M_R q2'' + N_1(q2') q2' (N_0 = 0), tick by tick; C_R is quadratic plus linear in
-    q2', so N_1 q2' = 2 c / K_m1 + K_m2/K_m1 q2' (Euler) for the corrected model: eq. (28) counts c twice."""
+    """Eq. (28) on the robot: M_R q2'' + N_1(q2') q2' (N_0 = 0), tick by tick, with M_R and C_R typed out from the
+    paper (``hand_design``: corrected C_R; ``printed_eq17``: C_R as printed) and N_1 by central differences of
+    that C_R; C_R is quadratic plus linear in q2', so N_1 q2' = 2 c / K_m1 + K_m2/K_m1 q2' (Euler) for the
+    corrected model: eq. (28) counts c twice."""
+    from hand_design import hand_C_R, hand_mass_matrix
+    from printed_eq17 import printed_C_R
+
     model = ReducedModel(PAPER_PARAMS, variant)
+    hand_C = hand_C_R if variant == "corrected" else printed_C_R
+    M_hand = hand_mass_matrix() / (91 * 0.0758 / 4.75)  # eq. (19): M / K_m1
     q2dot = np.array([[6.0, 7.0], [5.0, -2.0], [0.0, 4.0], [8.0, 8.0]])
     q2ddot = np.array([[1.0, 0.0], [0.0, -3.0], [2.5, 1.0], [-4.0, 0.5]])
     ticks = _samples(q2dot, q2ddot, q2=np.arange(8.0).reshape(4, 2))
     V = feedforward_voltages(model, "linearised", ticks)
-    MR = model.M_R
+    inv = feedforward_voltages(model, "inverse_dynamics", ticks)
+    eps = 1e-4
     for k in range(4):
-        J = model.N1(q2dot[k])
-        np.testing.assert_allclose(V[k], MR @ q2ddot[k] + J @ q2dot[k], rtol=1e-13, atol=1e-12)
+        J = np.column_stack([(hand_C(q2dot[k] + eps * e) - hand_C(q2dot[k] - eps * e)) / (2 * eps) for e in np.eye(2)])
+        # measured 2.9e-10 V (corrected) and 3.7e-11 V (printed) off, of |V| up to 56 V; bound 3x the larger
+        np.testing.assert_allclose(V[k], M_hand @ q2ddot[k] + J @ q2dot[k], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(inv[k], M_hand @ q2ddot[k] + hand_C(q2dot[k]), rtol=0, atol=1e-12)  # 1.4e-14
     if variant == "corrected":
         km1, ke = PAPER_PARAMS.K_m1_NmV, 91 / 13.1947
         c = model.coriolis_torque(q2dot)
-        np.testing.assert_allclose(V, q2ddot @ MR.T + 2 * c / km1 + ke * q2dot, rtol=1e-12, atol=1e-12)
-    inv = feedforward_voltages(model, "inverse_dynamics", ticks)
-    np.testing.assert_allclose(inv, q2ddot @ MR.T + model.C_R(q2dot), rtol=1e-13, atol=1e-12)
-    # with the printed model eq. (28) also differs from the inverse dynamics where c != 0
+        np.testing.assert_allclose(V, q2ddot @ model.M_R.T + 2 * c / km1 + ke * q2dot, rtol=1e-12, atol=1e-12)
+    # with either model eq. (28) also differs from the inverse dynamics where c != 0 (measured 0.72 V and 0.98 V)
     c_R = model.coriolis_torque(q2dot) / PAPER_PARAMS.K_m1_NmV
     assert np.max(np.abs(V - inv)) > 0.1 * np.max(np.abs(c_R))
 

@@ -48,14 +48,15 @@ def test_gamma_i_by_hand():
 
 
 def test_computed_gamma_and_its_factor():
+    """W = [[1, -2], [-2, 5]] per wheel (as above), so gamma_i = -10 a + (5 + 2a)^2 / 4 = 2.25, 0.25, 9 for
+    a = 1, 3, -0.5; gamma_min = 9, gamma = 1.5 * 9 = 13.5 and K = gamma/2 [-R^-1 F, R^-1] = 6.75 [[2, 0, 1, 0],
+    [0, 2, 0, 1]]."""
     A = [_plant(1.0), _plant(3.0), _plant(-0.5)]
     d = sqs_design(-2 * np.eye(2), -4 * np.eye(2), np.eye(2), A, gamma_factor=1.5)
-    gi = gamma_bounds(d.W, A, [np.eye(2)] * 3, 2)
-    np.testing.assert_allclose(d.gamma_i, gi, rtol=1e-15)
-    assert d.gamma_min == pytest.approx(float(gi.max()))
-    assert d.gamma == pytest.approx(1.5 * d.gamma_min) and d.gamma_source == "computed"
-    assert len(d.gamma_i) == 3 and d.gamma_min == d.gamma_i[2]        # the least damped plant
-    np.testing.assert_allclose(d.K, gain_from_W(d.W, d.gamma, d.B), rtol=1e-15)
+    np.testing.assert_allclose(d.gamma_i, [2.25, 0.25, 9.0], rtol=1e-12)
+    assert d.gamma_min == pytest.approx(9.0, rel=1e-12) and d.gamma_min == d.gamma_i[2]  # the least damped plant
+    assert d.gamma == pytest.approx(13.5, rel=1e-12) and d.gamma_source == "computed"
+    np.testing.assert_allclose(d.K, 6.75 * np.array([[2.0, 0.0, 1.0, 0.0], [0.0, 2.0, 0.0, 1.0]]), rtol=1e-12)
     # the certificate holds with a margin and fails just below gamma_min
     assert certify(d.W, d.K, A, [d.B] * 3).certified
     K_low = gain_from_W(d.W, 0.99 * d.gamma_min, d.B)

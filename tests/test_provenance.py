@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import platform
+import re
 import subprocess
 from importlib import metadata
 from pathlib import Path
@@ -29,9 +30,17 @@ def run_dir(tmp_path_factory):
     return d
 
 
+def _git(*args: str) -> str:
+    """Output of ``git -C <tree> args``: the tests run from a git checkout (a clone), where the revision is known."""
+    r = subprocess.run(["git", "-C", str(REPO), *args], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0, f"git {' '.join(args)} failed in {REPO} (the tests run from a git checkout): {r.stderr}"
+    return r.stdout
+
+
 def _expected_git() -> str:
-    r = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True)
-    return r.stdout.strip() if r.returncode == 0 else "unknown"
+    rev = _git("rev-parse", "HEAD").strip()
+    assert re.fullmatch(r"[0-9a-f]{40}", rev), rev
+    return rev
 
 
 def test_provenance_names_every_numeric_package_and_the_revision():
@@ -40,7 +49,8 @@ def test_provenance_names_every_numeric_package_and_the_revision():
     for name in NUMERIC:
         assert name in PACKAGES and p["versions"][name] == metadata.version(name), name
     assert p["git"]["revision"] == _expected_git()
-    assert p["git"]["dirty"] in ("true", "false", "unknown")
+    dirty = "true" if _git("status", "--porcelain", "--untracked-files=no").strip() else "false"
+    assert p["git"]["dirty"] == dirty
 
 
 def test_metrics_json_states_its_versions_and_revision(run_dir):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import re
+import subprocess
 from pathlib import Path
 
 import jsonschema
@@ -185,8 +186,11 @@ def test_metadata_scenario_versions_git(run100):
     assert md["wmr_mj.run"]["log_rate_hz"] == "100.0" and md["wmr_mj.run"]["engines"] == "analytic"
     for pkg in ("python", "wmr-mj", "numpy", "mujoco", "rerun-sdk", "foxglove-sdk", "mcap"):
         assert md["wmr_mj.versions"][pkg] and md["wmr_mj.versions"][pkg] != "not installed", pkg
-    rev = md["wmr_mj.git"]["revision"]
-    assert rev == "unknown" or re.fullmatch(r"[0-9a-f]{40}", rev)
+    # the tests run from a git checkout: the recording names its commit
+    head = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"],
+                          capture_output=True, text=True, timeout=30).stdout.strip()
+    assert re.fullmatch(r"[0-9a-f]{40}", head), head
+    assert md["wmr_mj.git"]["revision"] == head
     assert md["wmr_mj.engine.analytic"]["completed"] == "true"
     assert md["wmr_mj.recording"] == {"complete": "true", "messages": str(N_MESSAGES)}
     assert rec.complete is True and rec.attachments == []  # the analytic engine compiles no MJCF

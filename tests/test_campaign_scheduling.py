@@ -113,17 +113,28 @@ def test_a_nanny_started_worker_reuses_freed_arrays_after_reuse_freed_memory():
     assert setting_plain == "False" and plain < nanny / 20
 
 
-def test_the_embedded_cluster_runs_without_the_profiler_and_restores_dask_config():
+@pytest.mark.parametrize("no_compiled", [False, True])
+def test_the_embedded_cluster_runs_without_the_profiler_and_restores_dask_config(no_compiled, monkeypatch):
+    """The worker's profiler is off, dask's config is restored afterwards, and the runner reports whether the
+    workers loaded the compiled loop: yes with numba (pinned in the lock), no with ``WMR_MJ_NO_COMPILED=1``
+    (inherited by the worker processes)."""
     pytest.importorskip("distributed")
     import dask
 
     from wmr_mj.campaign.executor import DaskRunner
+    from wmr_mj.engines import compiled_linear
 
+    if no_compiled:
+        monkeypatch.setenv("WMR_MJ_NO_COMPILED", "1")
+    else:
+        monkeypatch.delenv("WMR_MJ_NO_COMPILED", raising=False)
+    assert compiled_linear.available() is (not no_compiled)  # numba is in the lock
     before = dask.config.get("distributed.worker.profile.enabled")
     with DaskRunner(None, 1) as runner:
         enabled = runner.client.run(lambda: __import__("dask").config.get("distributed.worker.profile.enabled"))
         assert list(enabled.values()) == [False]
-        assert runner.info["compiled_loop_on_workers"] in (True, False)
+        assert runner.info["workers"] == 1
+        assert runner.info["compiled_loop_on_workers"] is (not no_compiled)
     assert dask.config.get("distributed.worker.profile.enabled") == before
 
 

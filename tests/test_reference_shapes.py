@@ -219,9 +219,32 @@ def test_half_a_lap_of_the_ellipse_agrees_modulo_pi():
 
 @pytest.mark.parametrize("direction", ["clockwise", "counterclockwise"])
 def test_a_path_tighter_than_d_still_has_a_reference(direction):
-    """A circle of radius 0.1 m < d: the start guess asin(d psi'/|v|) is clipped to a quarter turn."""
-    ref = Reference(Circle(radius_m=0.1, period_s=20.0, direction=direction), PAPER_PARAMS, 5.0)
-    assert np.all(np.isfinite(ref.sample(np.linspace(0.0, 5.0, 11)).phi))
+    """A circle of radius 0.1 m < d: the start guess asin(d psi'/|v|) is clipped to a quarter turn, phi(-10 s) =
+    psi -/+ pi/2 (the path's tangent less a quarter turn towards the turn). The heading is that of the constraint
+    ODE phi' = (-x_S' sin phi + y_S' cos phi) / d integrated here from that start, and the samples satisfy the
+    constraint S_1(phi) q2' = (x_S', y_S', phi') (eq. 16)."""
+    from scipy.integrate import solve_ivp
+
+    from wmr_mj.model.kinematics import S1
+
+    shape = Circle(radius_m=0.1, period_s=20.0, direction=direction)
+    t = np.linspace(0.0, 5.0, 11)
+    s = Reference(shape, PAPER_PARAMS, 5.0).sample(t)
+    d = PAPER_PARAMS.d_m
+
+    def rhs(tt, z):
+        vx, vy = (float(a) for a in shape.velocity(tt))
+        return [(-vx * np.sin(z[0]) + vy * np.cos(z[0])) / d]
+
+    vx0, vy0 = (float(a) for a in shape.velocity(-10.0))  # the reference's warm-up starts at -10 s
+    turn = 1.0 if direction == "counterclockwise" else -1.0
+    start = np.arctan2(vy0, vx0) - turn * np.pi / 2
+    own = solve_ivp(rhs, (-10.0, 5.0), [start], method="DOP853", rtol=1e-12, atol=1e-12, dense_output=True)
+    # measured 1.7e-11 and 1.9e-11 rad; a start 0.1 rad off the quarter turn gives 0.38 to 0.68 rad
+    np.testing.assert_allclose(s.phi, own.sol(t)[0], rtol=0, atol=1e-10)
+    vx, vy = shape.velocity(t)
+    residual = [S1(s.phi[i], PAPER_PARAMS) @ s.q2dot[i] - [vx[i], vy[i], s.phidot[i]] for i in range(len(t))]
+    assert np.max(np.abs(residual)) < 1e-12  # measured 5.6e-17
 
 
 def test_samples_and_checks_are_frozen():

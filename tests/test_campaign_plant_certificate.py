@@ -32,8 +32,14 @@ def plan():
     return p
 
 
-def _cert_by_hand(rep, robot, rR, rL, KT, Kb, Ra, payload_kg=0.0, payload_com=(0.0, 0.0, 0.0), size=(0, 0, 0)):
-    """lambda_max(W A_cl^T + A_cl W) over the design's nominal points for the plant given by hand."""
+def _cert_by_hand(rep, robot, rR, rL, KT, Kb, Ra, payload_kg=0.0, payload_com=(0.0, 0.0, 0.0), size=(0, 0, 0),
+                  slope=(0.0, 0.0), phi=None):
+    """lambda_max(W A_cl^T + A_cl W) over the design's nominal points for the plant given by hand.
+
+    ``slope`` = (incline, direction in which the floor rises) [rad]: the in-plane gravity g_p = -9.81 sin(a)
+    (cos(b), sin(b)) adds the wheel torques tau_g(phi) = J^T [m g_p.e_x, m_x g_p.e_y - m_y g_p.e_x], which turn
+    with the heading phi = phi_0 + J[1] . (q2 - q2_0) (rolling): N_0 = -diag(1/K_m1) dtau_g/dphi J[1]^T at the
+    headings ``phi`` of the nominal points (here by central differences of tau_g)."""
     p = robot
     N = p.N
     Km1 = np.array([N * KT[0] / Ra[0], N * KT[1] / Ra[1]])
@@ -48,9 +54,15 @@ def _cert_by_hand(rep, robot, rR, rL, KT, Kb, Ra, payload_kg=0.0, payload_com=(0
     # yaw inertia about the axle midpoint: the robot's I about S moved to O1 (I + m d^2 - 2 K_r d) + payload
     I_O = p.I_kgm2 + p.m_kg * p.d_m ** 2 - 2 * p.K_r_kgm * p.d_m + Izz + payload_kg * (payload_com[0] ** 2 + payload_com[1] ** 2)
     M = J.T @ np.array([[m, -my], [-my, I_O]]) @ J + p.I_w_kgm2 * np.eye(2)
+    g_p = -9.81 * np.sin(slope[0]) * np.array([np.cos(slope[1]), np.sin(slope[1])])
+
+    def tau_g(ph):
+        e_x, e_y = np.array([np.cos(ph), np.sin(ph)]), np.array([-np.sin(ph), np.cos(ph)])
+        return J.T @ np.array([m * g_p @ e_x, mx * g_p @ e_y - my * g_p @ e_x])
+
     W, K = rep.design.W, rep.design.K
     worst = -np.inf
-    for qd in rep.nominal.q2dot:
+    for i, qd in enumerate(rep.nominal.q2dot):
         v, w = J @ qd
         dc = J.T @ np.array([[0.0, -2 * mx * w], [mx * w, mx * v]]) @ J
         N2 = M / Km1[:, None]
@@ -59,6 +71,9 @@ def _cert_by_hand(rep, robot, rR, rL, KT, Kb, Ra, payload_kg=0.0, payload_com=(0
         A = np.zeros((4, 4))
         A[:2, 2:] = np.eye(2)
         A[2:, 2:] = -N2i @ N1
+        if phi is not None:
+            dtau = (tau_g(phi[i] + 1e-6) - tau_g(phi[i] - 1e-6)) / 2e-6
+            A[2:, :2] = -N2i @ np.outer(-dtau / Km1, J[1])
         B = np.zeros((4, 2))
         B[2:, :] = N2i
         Acl = A - B @ K
@@ -149,9 +164,21 @@ def test_plant_model_linearisation_is_the_derivative_of_its_dynamics():
     assert np.array_equal(PlantModel(pl).N0(np.zeros((3, 2))), np.zeros((3, 2, 2)))
 
 
-def test_a_slope_enters_the_certificate(plan):
-    nominal, slope = _cert(plan, {}), _cert(plan, {"terrain.slope_rad": 0.1})
-    assert slope["cert_max_eig"] != pytest.approx(nominal["cert_max_eig"], abs=1e-6)
+@pytest.mark.parametrize("direction_rad", [0.0, 2.0])
+def test_a_slope_enters_the_certificate_as_computed_by_hand(plan, direction_rad):
+    """A 0.1 rad slope: the certificate with the gravity term N_0 at the reference's headings, by hand."""
+    point = {"terrain.slope_rad": 0.1, "terrain.slope_direction_rad": direction_rad}
+    nominal, got = _cert(plan, {}), _cert(plan, point)
+    sc = plan.scenario(point)
+    parts = plan.controller(sc)
+    rep, p = parts.setup.report, sc.robot
+    phi = parts.setup.reference.sample(np.asarray(rep.nominal.t, float)).phi  # the design robot rolls on it
+    args = (rep, p, p.r_m, p.r_m, (p.K_T_NmA,) * 2, (p.K_b_Vs,) * 2, (p.R_a_ohm,) * 2)
+    by_hand = _cert_by_hand(*args, slope=(0.1, direction_rad), phi=phi)
+    assert got["cert_max_eig"] == pytest.approx(by_hand, rel=2e-12)  # measured 8.8e-14 and 4.8e-13 relative
+    assert got["certified"] == (by_hand < 0)
+    assert abs(by_hand - _cert_by_hand(*args)) > 1e-3  # the gravity term is seen
+    assert abs(got["cert_max_eig"] - nominal["cert_max_eig"]) > 1e-3
 
 
 def test_sample_setup_keeps_every_field_of_the_nominal_setup():

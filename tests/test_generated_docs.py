@@ -69,10 +69,30 @@ def test_check_ignores_unchecked_blocks_and_reports_other_differences(tmp_path):
     assert "differs" in res.summary() and p.read_text() == committed  # a check writes nothing
 
 
-def test_write_is_atomic_and_leaves_no_partial_file(tmp_path):
+def test_write_is_atomic_and_leaves_no_partial_file(tmp_path, monkeypatch):
+    """A document is replaced by renaming a complete temporary file: when the write stops half-way (a full disk)
+    or the rename fails, the previous document stays as it was and no ``.partial`` file is left."""
+    import os
+
     p = tmp_path / "doc.md"
     docgen.update_document(p, "text\n", check=False)
     assert p.read_text() == "text\n" and [f.name for f in tmp_path.iterdir()] == ["doc.md"]
+    write_text = Path.write_text
+
+    def half_written(self, data, *args, **kwargs):
+        write_text(self, data[: len(data) // 2], *args, **kwargs)
+        raise OSError(28, "No space left on device")
+
+    def no_rename(src, dst):
+        raise OSError(18, "Invalid cross-device link")
+
+    for target, attr, broken in ((Path, "write_text", half_written), (os, "replace", no_rename)):
+        with monkeypatch.context() as m:
+            m.setattr(target, attr, broken)
+            with pytest.raises(OSError):
+                docgen.update_document(p, "a longer new text\n", check=False)
+        assert p.read_text() == "text\n", attr
+        assert [f.name for f in tmp_path.iterdir()] == ["doc.md"], attr
 
 
 def test_ensure_writable_fails_at_once(tmp_path):

@@ -195,8 +195,12 @@ def ensure_writable(path: Path, what: str = "--out") -> None:
 
 def _write_atomic(path: Path, text: str) -> None:
     tmp = path.with_name(f".{path.name}.partial")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except BaseException:  # a failed or interrupted write leaves the previous document and no partial file
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def _read(path: Path, what: str) -> str:

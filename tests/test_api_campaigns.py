@@ -239,11 +239,15 @@ def test_controllers_lists_what_scenarios_accept():
     assert [k for k, i in infos.items() if i.needs_pose] == ["sqs_pose", "kanayama"]
     for kind, info in infos.items():
         assert info.cls is SHIPPED[kind] and info.summary and set(info.descriptions) == set(info.params)
-        if info.params:  # the defaults listed are the scenario's defaults, and valid overrides
+        # a scenario that names the kind without its table holds none (the controller's own defaults apply)
+        assert wm.load_scenario("paper_circle").with_overrides(controller={"kind": kind}).controller.get(kind) is None
+        assert kind not in wm.load_scenario("paper_circle", {"controller.kind": kind}).controller
+        if info.params:  # the defaults listed are valid overrides, and complete a table given in part
             sc = wm.load_scenario("paper_circle", {"controller.kind": kind, **info.override_keys()})
             assert sc.controller[kind] == info.params
-            assert wm.load_scenario("paper_circle").with_overrides(controller={"kind": kind}).controller.get(kind) \
-                in (None, info.params)
+            key, value = next(iter(info.params.items()))
+            sc = wm.load_scenario("paper_circle", {"controller.kind": kind, f"controller.{kind}.{key}": 2 * value})
+            assert sc.controller[kind] == {**info.params, key: 2 * value}
     assert infos["lqr"].params["max_voltage_v"] == 24.0
 
 

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import tomllib
 from pathlib import Path
 
 import jsonschema
+import numpy as np
 import pytest
 
 from wmr_mj.cli import main
@@ -134,6 +136,43 @@ def test_a_fifo_as_scenario_is_refused_at_once(tmp_path, capsys):
     assert err.startswith("wmr-mj: error: SCENARIO: ") and "not a regular file" in err
 
 
-def test_loading_twice_gives_equal_scenarios():
+_TABLES = ("reference", "simulation", "design", "controller", "paper", "mujoco", "recording", "plant", "motor",
+           "terrain", "sensors", "raw")
+
+
+def _same(x, y) -> bool:
+    """Equal values, tables and lists compared item by item, matrices element by element."""
+    if isinstance(x, dict):
+        return isinstance(y, dict) and x.keys() == y.keys() and all(_same(x[k], y[k]) for k in x)
+    if isinstance(x, (list, tuple)):
+        return type(x) is type(y) and len(x) == len(y) and all(_same(u, v) for u, v in zip(x, y))
+    if isinstance(x, np.ndarray):
+        return isinstance(y, np.ndarray) and np.array_equal(x, y)
+    return x == y
+
+
+def test_loads_share_no_mutable_state():
+    """Changing one loaded scenario's tables in place (defaults included: a list, a nested table, a matrix) or
+    deriving another with ``with_overrides`` leaves a second load, and a load made afterwards, as in the file."""
     a, b = load_scenario("paper_circle"), load_scenario("paper_circle")
-    assert a.simulation == b.simulation and a.mujoco == b.mujoco and a.reference == b.reference
+    assert a is not b
+    before = {t: copy.deepcopy(getattr(b, t)) for t in _TABLES}
+    a.simulation["duration_s"] = 1.0
+    a.raw["simulation"]["duration_s"] = 1.0
+    a.plant["payload_com_m"][0] = 9.0        # the schema's default list
+    a.plant["robot"]["m_p_kg"] = 1.0         # the schema's default (empty) table
+    a.design["F"][0, 0] = 0.0
+    a.paper["W"][0, 0] = 0.0
+    derived = b.with_overrides(simulation={"duration_s": 2.0}, plant={"payload_kg": 3.0})
+    derived.plant["payload_com_m"][1] = 9.0
+    derived.raw["simulation"]["duration_s"] = 7.0
+    fresh = load_scenario("paper_circle")
+    for sc in (b, fresh):
+        for t in _TABLES:
+            assert _same(getattr(sc, t), before[t]), t
+        # the file's and the schema's values
+        assert sc.simulation["duration_s"] == 50.0 and sc.raw["simulation"]["duration_s"] == 50.0
+        assert sc.plant["payload_com_m"] == [0.166, 0.0, 0.224] and sc.plant["robot"] == {}
+        np.testing.assert_array_equal(sc.design["F"], [[-17.0, 0.8], [-10.0, -12.0]])
+        assert sc.paper["W"][0, 0] == 0.5546
+    assert derived.simulation["duration_s"] == 2.0 and derived.plant["payload_kg"] == 3.0

@@ -111,16 +111,30 @@ def test_readme_peak_voltage_of_the_ellipse_is_the_reports():
     assert int(claimed) == round(v)
 
 
-def test_committed_report_shows_the_papers_kind_of_figures():
+def test_committed_report_links_a_png_per_figure_with_an_engines_curve():
     """``--figures`` draws, per paper scenario, the XY path, the errors over time and the voltages of both
-    engines (the paper's figures) beside the divergence plots; the committed report links each, and each
-    file is a PNG image of real size."""
+    engines (the paper's kind of figures) beside the divergence plots; the committed report links each, each
+    file is a PNG image of real size, and each shows an engine's curve: the analytic (blue) or MuJoCo (orange)
+    colour over at least 200 pixels (measured 676 to 29040 for the better-drawn engine; a figure's legend
+    alone shows at most 14). Where the engines agree the MuJoCo curve, drawn last, covers the analytic one."""
+    import matplotlib.image as mpimg
+    import numpy as np
+
     from wmr_mj.checks.compare import FIGURE_NAMES as DIVERGENCE
     from wmr_mj.recording.figures import FIGURE_NAMES as TRACKING
+    from wmr_mj.recording.style import engine_colour
 
     text = (REPO / "docs" / "validation.md").read_text(encoding="utf-8")
     for n in ("paper_circle", "paper_ellipse"):
         for f in (*TRACKING, *DIVERGENCE):
             assert f"](figures/{n}/{f})" in text, f
-            data = (REPO / "docs" / "figures" / n / f).read_bytes()
+            path = REPO / "docs" / "figures" / n / f
+            data = path.read_bytes()
             assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, f
+            img = mpimg.imread(path)[..., :3]
+            ink = []
+            for e in ("analytic", "mujoco"):
+                c = engine_colour(e)
+                rgb = np.array([(c >> 16) & 255, (c >> 8) & 255, c & 255]) / 255.0
+                ink.append(int((np.abs(img - rgb).sum(axis=-1) < 0.25).sum()))
+            assert max(ink) >= 200, (n, f, ink)

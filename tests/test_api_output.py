@@ -161,3 +161,32 @@ def test_json_carries_the_warnings(tmp_path, capsys):
     assert any("below gamma_min" in w for w in json.loads(capsys.readouterr().out)["warnings"])
     assert main(["run", *SHORT, "--set", "design.gamma=300", "--out", str(tmp_path / "t"), "--no-mcap", "--no-rrd"]) == 0
     assert "warning: design.gamma: 300 is below gamma_min" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("fail_at", ["write", "rename"])
+def test_json_written_atomically_keeps_the_old_file_and_no_partial_when_interrupted(tmp_path, monkeypatch, fail_at):
+    """A write that stops half-way (here a KeyboardInterrupt after half the text, or a failing rename) leaves the
+    old ``metrics.json`` as it was and no ``.partial`` file beside it."""
+    import os
+    from pathlib import Path
+
+    from wmr_mj.output import write_json_atomic
+
+    target = tmp_path / "metrics.json"
+    write_json_atomic(target, {"completed": True, "max_dist_m": 1.25e-4})
+    before = target.read_bytes()
+    if fail_at == "write":
+        real = Path.write_text
+
+        def half(self, text, *a, **k):
+            real(self, text[: len(text) // 2], *a, **k)
+            raise KeyboardInterrupt
+
+        monkeypatch.setattr(Path, "write_text", half)
+    else:
+        monkeypatch.setattr(os, "replace", lambda *a: (_ for _ in ()).throw(OSError(28, "No space left on device")))
+    with pytest.raises((KeyboardInterrupt, OSError)):
+        write_json_atomic(target, {"completed": False})
+    monkeypatch.undo()
+    assert target.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json"]

@@ -42,10 +42,16 @@ def jsonable(x):
 
 
 def write_json_atomic(path: Path, obj) -> None:
-    """Write JSON to ``path`` through a temporary file and a rename (never half-written)."""
+    """Write JSON to ``path`` through a temporary file and a rename (never half-written): when the write or the
+    rename fails (a full disk, a signal), ``path`` keeps what it held and the temporary file is removed."""
     tmp = path.with_name(f".{path.name}.partial")
-    tmp.write_text(json.dumps(jsonable(obj), indent=2) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    text = json.dumps(jsonable(obj), indent=2) + "\n"
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 class ProgressBar:

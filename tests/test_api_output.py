@@ -1,4 +1,4 @@
-"""Where runs write (issue 8, defects of run and output): unique default folders claimed atomically, ``--force``
+"""Where runs write: unique default folders claimed atomically, ``--force``
 leaving only the new run's files (and the old run when the new one fails early), no folder after early errors,
 the effective log rate, warnings in the JSON object."""
 

@@ -1,5 +1,5 @@
 """The certificate of a campaign row is the nominal design's W and K on the linearisations of the *sample's*
-plant ([plant] of issue 9), and a sample's set-up carries every field of the nominal set-up.
+plant (its ``[plant]`` section), and a sample's set-up carries every field of the nominal set-up.
 
 The plant's linearisations are recomputed here by hand (numpy only: the planar mass matrix of
 docs/plant-model.md from the robot's numbers, not :class:`~wmr_mj.model.plant_model.PlantModel`), and the

@@ -134,7 +134,7 @@ BAD = [
      "factors: sample 0 (simulation.control_period_s = "),
     ("grid without levels", BASE.replace("samples = 16\n", "").replace("seed = 7", 'method = "grid"') + FAC, "factors.mujoco.wheel_friction: a grid needs values"),
     ("not TOML", "base = \n", "is not valid TOML"),
-    # the [plant] keys of issue 9 (payload, motor constants, wheel radii campaigns)
+    # the [plant] keys (payload, motor constants, wheel radii campaigns)
     ("unknown [plant] key", BASE + '[factors."plant.payload_kgx"]\nuniform = [0, 1]\n', "factors.plant.payload_kgx: unknown key in [plant]"),
     ("unknown [plant.scale] key", BASE + '[factors."plant.scale.K_T"]\nuniform = [0.7, 1.3]\n', "factors.plant.scale.K_T: unknown key in [plant.scale]"),
     ("plant range", BASE + '[factors."plant.payload_kg"]\nuniform = [-5.0, 40.0]\n', "-5 lies outside the range of plant.payload_kg"),

@@ -33,7 +33,7 @@ def test_a_corner_runs_on_its_perturbed_robot():
         base = run_corner(setup, CornerRun("nominal", PlantPerturbation(), True), engine)["metrics"]
         for p in (PlantPerturbation(payload_kg=20.0), PlantPerturbation(motor_gain_factor=0.6)):
             m = run_corner(setup, CornerRun("corner", p, True), engine)["metrics"]
-            # the plant is the perturbed robot (before the fix it was the nominal one, to the last bit): a payload
+            # the plant is the perturbed robot (a run on the nominal robot would give the nominal error to the last bit): a payload
             # or a weaker motor changes the wheels' error by more than half (here it shrinks it: the nominal
             # error is the feedforward's, and the heavier / weaker plant answers the feedback more slowly)
             rel = abs(m["max_wheel_error_rad"] - base["max_wheel_error_rad"]) / base["max_wheel_error_rad"]

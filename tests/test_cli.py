@@ -184,7 +184,7 @@ def test_overrides_stack_on_earlier_overrides(circle_scenario):
     assert set(sc2.mujoco["bodies"]) == {"chassis", "wheel_left"}
 
 
-# ------------------------------------------------------------------ issue 8, defects of run and inspect
+# ------------------------------------------------------------------ signals, handlers, FIFOs, inspect --against
 def _long_scenario(tmp_path) -> Path:
     import re
 

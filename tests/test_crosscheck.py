@@ -1,5 +1,5 @@
 """Model against physics: MuJoCo's mass matrix and bias forces projected on the constraint, and a
-short open-loop run of both engines (issue: model-vs-physics cross-check)."""
+short open-loop run of both engines."""
 
 from __future__ import annotations
 

@@ -140,7 +140,7 @@ def test_each_recording_opens_with_its_own_layout_and_no_view_reports_an_error(v
     keep = os.environ.get("WMR_MJ_VIEWER_SCREENSHOTS")
     shots = Path(keep) if keep else tmp_path
     shots.mkdir(parents=True, exist_ok=True)
-    # the bug this guards against: the second recording showed the first one's layout
+    # each recording shows its own layout, also when opened after another one in the same viewer
     for k, name in enumerate(("circle", "line", "circle")):
         rrd, engines = recordings[name]
         [entry] = rr.chunk.RrdReader(rrd).recordings()

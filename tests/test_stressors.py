@@ -1,4 +1,4 @@
-"""Each plant stressor of issue 9: validated keys, the result it should give (predicted from the physics),
+"""Each plant stressor ([plant], [motor], [terrain], delays, voltage resolution): validated keys, the result it should give (predicted from the physics),
 the analytic engine against MuJoCo where the reduced model expresses it, and the engines' refusals."""
 
 from __future__ import annotations

@@ -91,8 +91,8 @@ def test_a_wrong_compiled_geometry_fails_the_printed_check(edit, wrong):
 
 
 def test_structural_check_uses_the_compiled_wheel_radius():
-    """A model with r = 0.1 m wheels against the reduced model of r = 0.096: the constraint map now comes
-    from the model, so the projected mass matrix and bias no longer agree (they did when G used RobotParams)."""
+    """A model with r = 0.1 m wheels against the reduced model of r = 0.096: the constraint map comes from
+    the compiled model, so the projected mass matrix and bias disagree with the reduced model of r = 0.096 m."""
     r = structural_check(_compiled(_radius(0.1)), PAPER_PARAMS, CORRECTED, n_states=30)
     assert r.max_rel_err_mass > 1e-2 and r.max_rel_err_bias > 1e-2
     np.testing.assert_array_equal(r.geometry.radius_m, [0.1, 0.1])

@@ -1,5 +1,5 @@
 """The analytic engine under stressors: a plant other than the design robot, motor electrics, a slope,
-actuation and sensing delays and a voltage quantum (issue 9).
+actuation and sensing delays and a voltage quantum.
 
 One control tick ``k`` (period ``T_c = n_sub`` physics steps ``h``), the loop :class:`controllers`'s
 interface will be lifted from::

@@ -1,4 +1,4 @@
-"""Slip, motor torques and currents of a MuJoCo run on a plant that is not the design robot (issue 9).
+"""Slip, motor torques and currents of a MuJoCo run on a plant that is not the design robot.
 
 The same quantities as :func:`wmr_mj.engines.mujoco_engine._slip_and_extras` for the nominal plant, with
 the plant's track ``b``, wheel radii and motor constants; S lies the design's ``d`` ahead of O1.

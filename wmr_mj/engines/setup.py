@@ -107,7 +107,7 @@ class ClosedLoopSetup:
         ff = getattr(self.controller, "feedforward_v", None)
         return np.asarray(ff if ff is not None else self.controller.v_ff, float)
 
-    # ---- the plant and how the controller is connected to it (issue 9; all off by default)
+    # ---- the plant and how the controller is connected to it (all off by default)
     @property
     def plant(self) -> PlantParams:
         """The real robot (``[plant]``, ``[motor]``); the design robot when they are absent."""
@@ -141,7 +141,7 @@ class ClosedLoopSetup:
 
     @property
     def stressed(self) -> bool:
-        """Any stressor of issue 9 is on: a plant other than the design robot, a delay, a voltage quantum or
+        """Any plant stressor is on: a plant other than the design robot, a delay, a voltage quantum or
         ground other than the flat level floor."""
         sc = self.scenario
         t = sc.terrain

@@ -16,7 +16,7 @@ and the peak while they are written, "phase add" their difference, the recording
 (including the one-time import of rerun, foxglove and pyarrow).
 
 With ``--doc docs/recordings.md`` the table is written into that document's generated section
-``recording-memory`` (:mod:`wmr_mj.checks.docgen`); the measured numbers and the verdict on the
+``recording-memory`` (:mod:`docs.build.sections`); the measured numbers and the verdict on the
 400 MB target for 200 s at 1000 Hz (computed from them) depend on the machine and sit in an
 ``<!-- unchecked -->`` block; the command, the runs and their logged rows are checked. ``--check``
 (with ``--doc``) measures and compares instead of writing (exit 1 on a difference).
@@ -197,7 +197,7 @@ def main(argv=None) -> int:
         print(json.dumps({"runs": rows}, indent=2))
     if args.doc:
         sys.path.insert(0, str(REPO))
-        from wmr_mj.checks.docgen import EXIT_CHECK_FAILED, update_sections
+        from docs.build.sections import EXIT_CHECK_FAILED, update_sections
 
         shown = ["python", "benchmarks/recording_memory.py"] + [a for a in (argv if argv is not None else sys.argv[1:])
                                                                 if a not in ("--check", "--json")]

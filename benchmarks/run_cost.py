@@ -185,19 +185,21 @@ def measure(trees: dict[str, Path], engines: list[str], repeat: int, progress=No
             "repeat": repeat}
 
 
-#: The --check of every generated document that .ci/run runs.
-CHECKS = (["report", "--check"], ["control-rate", "--check"], ["contact-study", "--check"])
+#: The documents whose --check .ci/run runs (``python -m docs.build all --check``).
+CHECKS = ("schema", "foxglove-layout", "validation", "control-rate", "contact", "robustness", "certificates", "stress",
+          "league")
 
 
 def time_checks(tree: Path) -> list[dict]:
-    """Wall time and exit code of each document check of :data:`CHECKS`, run in ``tree`` (fresh processes)."""
+    """Wall time and exit code of ``python -m docs.build NAME --check`` for each NAME of :data:`CHECKS`, run in
+    ``tree`` (fresh processes)."""
     env = _env(tree)
     out = []
-    for args in CHECKS:
-        cmd = [sys.executable, "-m", "wmr_mj.cli", *args]
+    for name in CHECKS:
+        cmd = [sys.executable, "-m", "docs.build", name, "--check", "--quiet"]
         wall, cpu, rss, rc = _timed(cmd, env, tree)
-        out.append({"command": "wmr-mj " + " ".join(args), "wall_s": wall, "cpu_s": cpu, "peak_rss_mb": rss,
-                    "exit_code": rc})
+        out.append({"command": f"python -m docs.build {name} --check", "wall_s": wall, "cpu_s": cpu,
+                    "peak_rss_mb": rss, "exit_code": rc})
     return out
 
 
@@ -359,7 +361,7 @@ def main(argv=None) -> int:
         body = checks_section(rows, machine(), (load0[0], os.getloadavg()[0]))
         if args.doc:
             sys.path.insert(0, str(REPO))
-            from wmr_mj.checks.docgen import update_sections
+            from docs.build.sections import update_sections
 
             update_sections(Path(args.doc), {"check-times": body}, "python benchmarks/run_cost.py --checks", check=False)
         print(json.dumps(rows, indent=2) if args.json else body, end="" if not args.json else "\n")
@@ -368,7 +370,8 @@ def main(argv=None) -> int:
         cres = controller_cost(trees, max(args.repeat, 3))
         body = controller_section(cres, machine(), shown)
         if args.doc:
-            from wmr_mj.checks.docgen import update_sections
+            sys.path.insert(0, str(REPO))
+            from docs.build.sections import update_sections
 
             update_sections(Path(args.doc), {"controller-cost": body}, f"python benchmarks/run_cost.py {' '.join(shown)}",
                             check=False)
@@ -388,7 +391,7 @@ def main(argv=None) -> int:
                   extra)
     if args.doc:
         sys.path.insert(0, str(REPO))
-        from wmr_mj.checks.docgen import update_sections
+        from docs.build.sections import update_sections
 
         update_sections(Path(args.doc), {"run-cost": doc_section(res, shown)},
                         f"python benchmarks/run_cost.py {' '.join(shown)}", check=False)

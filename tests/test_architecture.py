@@ -1,7 +1,8 @@
-"""The layout of docs/architecture.md holds: imports run one way, no import circles, no module too long.
+"""The layout of docs/architecture.md holds: imports run one way, no import circles, no module too long, and the
+installed package never imports the document builders.
 
-Every import of every module of ``wmr_mj`` and ``controllers`` (also the ones inside functions) is read
-from the source with :mod:`ast`, and each module is given the layer of its subpackage.
+Every import of every module of ``wmr_mj``, ``controllers`` and ``docs`` (also the ones inside functions) is
+read from the source with :mod:`ast`, and each module is given the layer of its subpackage.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ LAYERS = {
     "wmr_mj.campaign": 8, "wmr_mj.league": 8.5,
     "wmr_mj.api": 9, "wmr_mj": 9,
     "wmr_mj.cli": 10,
+    "docs": 11,
 }
 #: Longest module, in lines (the guide's "about 400").
 MAX_LINES = 420
@@ -33,7 +35,7 @@ MAX_LINES = 420
 
 def _modules() -> dict[str, Path]:
     out = {}
-    for top in ("wmr_mj", "controllers"):
+    for top in ("wmr_mj", "controllers", "docs"):
         for f in (REPO / top).rglob("*.py"):
             parts = list(f.relative_to(REPO).with_suffix("").parts)
             if parts[-1] == "__init__":
@@ -146,3 +148,14 @@ def test_the_layer_table_is_the_documented_one():
     for p in LAYERS:
         if (REPO / p.replace(".", "/")).exists() or (REPO / (p.replace(".", "/") + ".py")).exists():
             assert f"`{p}`" in doc, f"docs/architecture.md does not mention `{p}`"
+
+
+def test_the_package_never_imports_the_document_builders():
+    """``docs`` is not installed (pyproject.toml lists the packages): nothing of wmr_mj or controllers imports it."""
+    import tomllib
+
+    packages = tomllib.loads((REPO / "pyproject.toml").read_text(encoding="utf-8"))["tool"]["setuptools"]["packages"]
+    assert not any(p == "docs" or p.startswith("docs.") for p in packages)
+    for m in MODULES:
+        if not m.startswith("docs"):
+            assert not any(d.startswith("docs") for d in imports_of(m)), m

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from wmr_mj.campaign import robustness_doc
+from docs.build import robustness as robustness_doc
 from wmr_mj.campaign.spec import load_campaign
 
 REPO = Path(__file__).resolve().parents[1]
@@ -68,7 +68,7 @@ def test_rolling_drift_of_equally_scaled_wheels_is_the_circle_run_ahead():
     after the lap S is a chord of the angle 2 pi e ahead of its reference: 2 R |sin(pi e)|."""
     import math
 
-    from wmr_mj.campaign.plant_findings import inertial_voltage, rolling_drift
+    from docs.build.plant_findings import inertial_voltage, rolling_drift
 
     c = load_campaign("wheel_radii")
     r = c.nominal.robot.r_m

@@ -1,7 +1,8 @@
-"""The commands of the checks: report, compare --sweep, control-rate, contact-study (defects of issue 8.5).
+"""The commands of the checks: report, compare --sweep, control-rate, contact-study.
 
-``report`` is driven with its slow collection replaced by the committed numbers (``docs/validation.json``):
-what is tested here is its argument handling and output; its numbers are tested by ``report --check``.
+``report`` (and the validation document's build) is driven with its slow collection replaced by the committed
+numbers (``docs/validation.json``): what is tested here is its argument handling and output; its numbers are
+tested by ``python -m docs.build validation --check``.
 """
 
 from __future__ import annotations
@@ -53,51 +54,43 @@ def fake_collect(monkeypatch):
 
 
 def test_report_json_prints_one_json_object(tmp_path, capsys, fake_collect):
-    out = tmp_path / "v.md"
-    assert main(["report", "--out", str(out), "--json"]) == 0
+    assert main(["report", "--json"]) == 0
     js = json.loads(capsys.readouterr().out)   # the whole of stdout is one object
-    assert js["report"] == str(out) and js["up_to_date"] and js["figures"] == []
+    assert js["figures"] == [] and fake_collect == [False]
     assert [c["claim"][:8] for c in js["claims"]] == ["A single", "The prin", "Asymptot", "Tracking", "The robo"]
     assert all(c["verdict"] for c in js["claims"])
     assert js["data"]["scenarios"]["paper_circle"]["closed_loop"]["mujoco"]["completed"] is True
-    assert out.is_file() and (tmp_path / "v.json").is_file()
+    assert list(tmp_path.iterdir()) == []      # the command writes no document
 
 
-def test_report_check_fails_on_a_changed_number_with_a_diff(tmp_path, capsys, fake_collect):
-    out = tmp_path / "v.md"
-    assert main(["report", "--out", str(out)]) == 0
-    capsys.readouterr()
-    assert main(["report", "--out", str(out), "--check"]) == 0
-    assert "up to date" in capsys.readouterr().out
-    text = out.read_text()
-    out.write_text(text.replace("| 0.224 |", "| 0.225 |", 1))
-    assert main(["report", "--out", str(out), "--check"]) == 1
-    err = capsys.readouterr().err
-    assert "differs" in err and "-| paper_circle | max abs x error [m] | 0.225 |" in err
-    assert "0.225" in out.read_text()   # a check writes nothing
+def test_report_prints_each_claim_with_its_verdict(capsys, fake_collect):
+    assert main(["report"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("A single static gain") and "  holds on the corrected model; **fails**" in out
 
 
 def test_report_figures_without_matplotlib_is_an_error_before_any_work(tmp_path, capsys, monkeypatch, fake_collect):
     monkeypatch.setitem(sys.modules, "matplotlib", None)   # import matplotlib raises ImportError
     figs = tmp_path / "figs"
-    assert main(["report", "--out", str(tmp_path / "v.md"), "--figures", str(figs)]) == 2
+    assert main(["report", "--figures", str(figs)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("wmr-mj: error: --figures: needs matplotlib") and err.count("\n") == 1
     assert fake_collect == [] and not figs.exists() and list(tmp_path.iterdir()) == []
 
 
-def test_report_out_in_an_unwritable_place_fails_at_once(capsys, fake_collect):
-    assert main(["report", "--out", "/proc/validation.md"]) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("wmr-mj: error: --out: cannot write in /proc") and "Traceback" not in err
-    assert fake_collect == []   # before any run
+def test_validation_document_check_fails_on_a_changed_number_with_a_diff(tmp_path, fake_collect):
+    from docs.build import validation
 
-
-def test_report_refuses_to_overwrite_without_force(tmp_path, capsys, fake_collect):
     out = tmp_path / "v.md"
-    out.write_text("keep me")
-    assert main(["report", "--out", str(out)]) == 2
-    assert "--force" in capsys.readouterr().err and out.read_text() == "keep me" and fake_collect == []
+    (res,) = validation.build(check=False, out=out, figures_dir=None)
+    assert not res.checked and (tmp_path / "v.json").is_file()
+    (res,) = validation.build(check=True, out=out)
+    assert res.up_to_date
+    text = out.read_text()
+    out.write_text(text.replace("| 0.224 |", "| 0.225 |", 1))
+    (res,) = validation.build(check=True, out=out)
+    assert not res.up_to_date and "-| paper_circle | max abs x error [m] | 0.225 |" in res.diff
+    assert "0.225" in out.read_text()   # a check writes nothing
 
 
 def test_compare_sweep_prints_its_table_in_text_mode(tmp_path, capsys, monkeypatch):
@@ -121,7 +114,7 @@ def _run(*args, module=None):
                                          ("wmr_mj.checks.contact_study", "contact-study")])
 def test_study_commands_help_through_the_cli_and_python_m(module, sub):
     for r in (_run(sub, "--help"), _run("--help", module=module)):
-        assert r.returncode == 0 and f"wmr-mj {sub}" in r.stdout and "--doc" in r.stdout and not r.stderr
+        assert r.returncode == 0 and f"wmr-mj {sub}" in r.stdout and "--doc" not in r.stdout and not r.stderr
 
 
 @pytest.mark.parametrize("args, message", [
@@ -131,11 +124,10 @@ def test_study_commands_help_through_the_cli_and_python_m(module, sub):
     (["control-rate", "--timesteps-ms", "nan"], "--timesteps-ms"),
     (["control-rate", "--duration", "-1"], "argument --duration: must be a positive finite number"),
     (["control-rate", "--set", "simulation.duration_s=-1"], "simulation.duration_s"),
-    (["control-rate", "paper_circle", "--doc"], "--doc: the document has fixed settings"),
+    (["control-rate", "--doc"], "unrecognized arguments: --doc"),
     (["contact-study", "nosuch.toml"], "SCENARIO: file not found"),
     (["contact-study", "--set", "mujoco.castor=wheelbarrow"], "mujoco.castor"),
-    (["contact-study", "paper_circle", "--doc"], "--doc: the document's tables have fixed settings"),
-    (["contact-study", "--doc", "nosuch.md"], "--doc: nosuch.md does not exist"),
+    (["contact-study", "--check"], "unrecognized arguments: --check"),
 ])
 def test_study_commands_bad_input_is_one_line_exit_2(args, message, capsys):
     try:

@@ -49,13 +49,10 @@ def test_ci_runs_every_step_and_removes_its_temporary_folder(tmp_path):
     r, tmpdir, calls, repo = _run_ci(tmp_path)
     assert r.returncode == 0, r.stderr
     tools = [c.split()[0] for c in calls]
-    assert tools == ["pip", "wmr-mj", "pip", "pytest", "wmr-mj", "wmr-mj", "wmr-mj", "wmr-mj", "python"]
+    assert tools == ["pip", "wmr-mj", "pip", "pytest", "python"]
     run_call = calls[1].split()
     assert run_call[2:] == ["run"] and Path(run_call[1]).is_relative_to(tmpdir)   # the README's default run
-    assert [c.split()[2:] for c in calls[4:]] == [["report", "--check"], ["control-rate", "--check"],
-                                                 ["contact-study", "--check"],
-                                                 ["schema", "--check", "scenarios/scenario.schema.json"],
-                                                 ["-m", "wmr_mj.campaign.robustness_doc", "--check"]]
+    assert [c.split()[2:] for c in calls[4:]] == [["-m", "docs.build", "all", "--check", "--quiet"]]
     assert all(Path(c.split()[1]) == repo for c in calls[3:])                    # tests and checks in the tree
     assert sorted(p.name for p in repo.iterdir()) == [".ci"]                     # nothing written into the tree
     assert list(tmpdir.iterdir()) == []                                          # nothing left behind

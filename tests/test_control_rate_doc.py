@@ -6,7 +6,7 @@ import copy
 
 import pytest
 
-from wmr_mj.checks.control_rate_doc import headline, render, summary
+from docs.build.control_rate import headline, render, summary
 
 
 def _row(engine, Tc_ms, dt_ms, rho, stable):

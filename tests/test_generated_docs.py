@@ -13,16 +13,20 @@ from pathlib import Path
 
 import pytest
 
-from wmr_mj.checks import docgen
+from docs.build import sections as docgen
 from wmr_mj.errors import ConfigError
 
 REPO = Path(__file__).resolve().parents[1]
 
 #: Generated document -> the command that regenerates it (the first words of its markers or header).
 DOCUMENTS = {
-    "docs/validation.md": "wmr-mj report",
-    "docs/control-rate.md": "wmr-mj control-rate --doc docs/control-rate.md",
-    "mjcf/README.md": "wmr-mj contact-study --doc mjcf/README.md",
+    "docs/validation.md": "python -m docs.build validation",
+    "docs/control-rate.md": "python -m docs.build control-rate",
+    "mjcf/README.md": "python -m docs.build contact",
+    "docs/stress.md": "python -m docs.build stress",
+    "docs/league.md": "python -m docs.build league",
+    "docs/certificates.md": "python -m docs.build certificates",
+    "docs/robustness.md": "python -m docs.build robustness",
 }
 
 

@@ -209,22 +209,8 @@ def test_bad_design_options_exit_2():
     assert p.returncode == 2 and p.stderr.startswith("wmr-mj: error:") and "Traceback" not in p.stderr
 
 
-def test_certificates_report_refuses_to_overwrite_and_check_needs_a_file(tmp_path):
-    import os
-
-    env = {**os.environ, "PYTHONPATH": "."}
-    out = tmp_path / "c.md"
-    out.write_text("x")
-    p = subprocess.run([sys.executable, "-m", "wmr_mj.checks.certificates_report", "--out", str(out)],
-                       capture_output=True, text=True, env=env)
-    assert p.returncode == 2 and "--force" in p.stderr and out.read_text() == "x"
-    p = subprocess.run([sys.executable, "-m", "wmr_mj.checks.certificates_report", "--check", "--out",
-                        str(tmp_path / "none.md")], capture_output=True, text=True, env=env)
-    assert p.returncode == 2 and "does not exist" in p.stderr
-
-
 def test_same_document_compares_numbers_to_one_percent():
-    from wmr_mj.checks.certificates_report import same_document
+    from docs.build.certificates import same_document
 
     a = "| x | 1.000 | 20 |\n<!-- times -->\n3.0 s\n<!-- /times -->\n"
     assert same_document(a, "| x | 1.005 | 20 |\n<!-- times -->\n9.0 s\n<!-- /times -->\n")[0]

@@ -363,6 +363,7 @@ def test_layout_refers_to_what_the_recording_holds(both_run):
 
 
 def test_shipped_layout_is_up_to_date():
-    from wmr_mj.recording.foxglove_layout import main
+    from docs.build.foxglove import build
 
-    assert main(["--check"]) == 0
+    (res,) = build(check=True)
+    assert res.up_to_date, res.diff

@@ -17,7 +17,7 @@ import pytest
 import wmr_mj.engines.analytic as analytic
 import wmr_mj.model.references as references
 from wmr_mj.api.series import Series
-from wmr_mj.checks.docgen import UNCHECKED_BEGIN, UNCHECKED_END, checked_text, read_section
+from docs.build.sections import UNCHECKED_BEGIN, UNCHECKED_END, checked_text, read_section
 from wmr_mj.engines.analytic import AnalyticEngine, integrate_pose
 from wmr_mj.engines.memory import release_freed_memory
 

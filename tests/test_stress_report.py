@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from docs.build import stress as stress_doc
 from wmr_mj.checks import stress_report
 from wmr_mj.checks.control_rate import zoh_spectral_radius
 from wmr_mj.checks.stress_limits import linear_error_model, loop_spectral_radius, sampled_models
@@ -62,34 +63,31 @@ def _fig(dist, completed=True, t_end=50.0, slip=1e-6, v=47.1, i=0.03, drift=1e-4
 def test_findings_follow_the_numbers():
     nominal = {"mujoco": _fig(2e-4), "analytic": _fig(1e-4)}
     broken = {"mujoco": _fig(9.4, drift=9.4), "analytic": _fig(9.4)}
-    s = stress_report.finding(broken, nominal)
+    s = stress_doc.finding(broken, nominal)
     assert s.startswith("**Breaks the path tracking**") and "9.4 m off" in s
     fine = {"mujoco": _fig(4e-4, v=60.0, i=2.0), "analytic": _fig(1e-4)}
-    s = stress_report.finding(fine, nominal)
+    s = stress_doc.finding(fine, nominal)
     assert s.startswith("Tracking holds: the COM error is 2x nominal") and "peak voltage 60 V" in s and "2 A" in s
     ice = {"mujoco": _fig(1e-3, completed=False, t_end=12.3), "analytic": {"refused": "..."},
            "ice": {"t_first_on_s": 12.0, "on_patch_mean_mps": 3.0, "off_patch_mean_mps": 1e-5},
            "free_wheel": {"rate_1_s": 5240.0, "hold_limit_s": 2 / 5240.0, "control_period_s": 0.0005}}
-    s = stress_report.finding(ice, nominal)
+    s = stress_doc.finding(ice, nominal)
     assert s.startswith("**Breaks the paper's controller**") and "0.3 s after the robot reaches the patch" in s
     assert "5240 1/s" in s and "0.38 ms" in s
 
 
-def test_check_mode_compares_with_a_fresh_report(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(stress_report, "generate", lambda progress=None: "# report\n")
+def test_check_mode_compares_with_a_fresh_report(tmp_path, monkeypatch):
+    study = stress_report.StressStudy([], {}, [], {}, "4.0.1")
+    monkeypatch.setattr(stress_report, "stress_study", lambda progress=None, workers=None: study)
+    monkeypatch.setattr(stress_doc, "render", lambda *a: "# report\n")
     out = tmp_path / "stress.md"
-    args = argparse.Namespace(out=str(out), force=False, check=True, json=True)
-    with pytest.raises(Exception, match="not a file"):
-        stress_report.cmd_stress(args)
-    args.check = False
-    assert stress_report.cmd_stress(args) == 0 and out.read_text() == "# report\n"
-    with pytest.raises(Exception, match="--force"):
-        stress_report.cmd_stress(args)
-    args.check = True
-    assert stress_report.cmd_stress(args) == 0
+    (res,) = stress_doc.build(check=False, out=out)   # README.md is not beside it: no copy
+    assert not res.checked and out.read_text() == "# report\n"
+    (res,) = stress_doc.build(check=True, out=out)
+    assert res.up_to_date
     out.write_text("# stale\n")
-    assert stress_report.cmd_stress(args) == 1
-    assert "differs" in capsys.readouterr().err
+    (res,) = stress_doc.build(check=True, out=out)
+    assert not res.up_to_date and "-# stale" in res.diff and out.read_text() == "# stale\n"
 
 
 def test_committed_report_covers_every_stress_scenario():
@@ -104,7 +102,7 @@ def test_committed_report_covers_every_stress_scenario():
 
 def test_summary_counts_and_limits_follow_the_numbers():
     """README.md's copy of the summary: held / broken counts from the rows, limits from the limit rows."""
-    from wmr_mj.checks.stress_report_text import summary
+    from docs.build.stress import summary
 
     rows = [{"label": "a", "mujoco": _fig(1.5e-3)}, {"label": "b", "mujoco": _fig(9.39, werr=4.6e-5)},
             {"label": "c", "mujoco": _fig(1e-3, completed=False, t_end=12.32)}]

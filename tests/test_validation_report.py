@@ -1,6 +1,6 @@
 """The validation report: its verdicts are computed from its numbers, and the committed text is its numbers'.
 
-``docs/validation.json`` holds the numbers ``wmr-mj report`` rendered ``docs/validation.md`` from; the
+``docs/validation.json`` holds the numbers ``python -m docs.build validation`` rendered ``docs/validation.md`` from; the
 report is a pure function of them, so without rerunning anything these tests check that the committed
 report is what its numbers give, and that changing one number flips the verdict beside it.
 """
@@ -13,9 +13,9 @@ import re
 from pathlib import Path
 
 
-from wmr_mj.checks import docgen
+from docs.build import sections as docgen
+from docs.build.validation import render_report, render_summary
 from wmr_mj.checks.validation_claims import claims, supply_verdict
-from wmr_mj.checks.validation_render import render_report, render_summary
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = json.loads((REPO / "docs/validation.json").read_text(encoding="utf-8"))
@@ -29,7 +29,7 @@ def _verdict(data, claim_start: str) -> str:
 def test_committed_report_is_the_rendering_of_its_numbers():
     committed = (REPO / "docs/validation.md").read_text(encoding="utf-8")
     text = render_report(DATA, REPO / "docs/validation.md", REPO / "docs/figures", [])
-    assert docgen.checked_text(text) == docgen.checked_text(committed), "regenerate: wmr-mj report --force"
+    assert docgen.checked_text(text) == docgen.checked_text(committed), "regenerate: python -m docs.build validation"
 
 
 def test_verdicts_of_the_committed_numbers():

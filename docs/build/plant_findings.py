@@ -12,7 +12,8 @@ import math
 import numpy as np
 from scipy import integrate, optimize, stats
 
-from wmr_mj.campaign.findings import _cert_sentence, _g, factor_split
+from docs.build.numbers import maybe
+from docs.build.robustness_findings import cert_sentence, factor_split
 
 __all__ = ["FINDINGS", "payload", "motor_constants", "wheel_radii", "rolling_drift", "inertial_voltage",
            "back_emf_voltage"]
@@ -77,15 +78,15 @@ def payload(campaign, nums: dict) -> str:
         rho = stats.spearmanr([r[key] for r in rs], [r[campaign.metric] for r in rs])[0] if len(rs) > 2 else math.nan
         eig = [r["cert_max_eig"] for r in n["all"] if r["cert_max_eig"] == r["cert_max_eig"]]
         s = (f"**{e}**: {n['outcomes']['tracked']} of {n['rows']} samples tracked within "
-             f"{campaign.success_threshold * 100:g} cm; `{campaign.metric}` {_g(light[campaign.metric], ' m')} at "
-             f"{light[key]:.3g} kg and {_g(heavy[campaign.metric], ' m')} at {heavy[key]:.3g} kg (rank correlation "
+             f"{campaign.success_threshold * 100:g} cm; `{campaign.metric}` {maybe(light[campaign.metric], ' m')} at "
+             f"{light[key]:.3g} kg and {maybe(heavy[campaign.metric], ' m')} at {heavy[key]:.3g} kg (rank correlation "
              f"with the payload {rho:+.2f}), peak voltage {light['max_abs_voltage_v']:.4g} V and "
              f"{heavy['max_abs_voltage_v']:.4g} V.")
         if sp["n_failed"]:
-            s += f" Failures from {_g(sp['failed_min'], ' kg')} up."
+            s += f" Failures from {maybe(sp['failed_min'], ' kg')} up."
         if eig:
             s += f" Certificate value from {min(eig):.3g} to {max(eig):.3g}."
-        out.append(s + " " + _cert_sentence(n))
+        out.append(s + " " + cert_sentence(n))
     return " ".join(out) + (" The certificate is evaluated on the plant's own reduced model (mass, centre and "
                             "inertia of the payload, docs/plant-model.md), so it sees the payload.")
 
@@ -142,9 +143,9 @@ def motor_constants(campaign, nums: dict) -> str:
             name = ("right", "left")[side]
             s += (f" The nominal certificate fails on {len(unc)} samples; its value follows the {name} motor's input "
                   f"gain most (rank correlation {rho:+.2f}): that `K_m1` factor is {min(bad):.3g} to {max(bad):.3g} "
-                  f"where it fails, {_g(min(cert) if cert else None)} to {_g(max(cert) if cert else None)} where it "
+                  f"where it fails, {maybe(min(cert) if cert else None)} to {maybe(max(cert) if cert else None)} where it "
                   f"holds.")
-        out.append(s + " " + _cert_sentence(n))
+        out.append(s + " " + cert_sentence(n))
     tail = []
     if any(n["cert"]["uncertified_tracked"] for n in nums.values()):
         tail.append("Where a sample the certificate rejects tracked, the certificate (sufficient, not necessary) "
@@ -188,7 +189,7 @@ def wheel_radii(campaign, nums: dict) -> str:
                       f"{mism[got[:, 0].argmin()] * 100:.2g} % and a mean error of {mean[got[:, 0].argmin()] * 100:.2g} %.")
         else:
             s += "."
-        out.append(s + " " + _cert_sentence(n))
+        out.append(s + " " + cert_sentence(n))
     if campaign.success_threshold is not None:
         def excess(x, mean_only):
             rr, rl = (r0 * (1 + x), r0 * (1 + x)) if mean_only else (r0 * (1 + 0.5 * x), r0 * (1 - 0.5 * x))

@@ -12,13 +12,9 @@ import math
 
 import numpy as np
 
-__all__ = ["FINDINGS", "generic", "factor_split"]
+from docs.build.numbers import maybe
 
-
-def _g(v, unit: str = "") -> str:
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "none"
-    return f"{v:.3g}{unit}"
+__all__ = ["FINDINGS", "generic", "factor_split", "cert_sentence"]
 
 
 def factor_split(rows: list[dict], key: str) -> dict:
@@ -30,7 +26,8 @@ def factor_split(rows: list[dict], key: str) -> dict:
             "n_tracked": len(ok), "n_failed": len(bad)}
 
 
-def _cert_sentence(n: dict) -> str:
+def cert_sentence(n: dict) -> str:
+    """What the nominal certificate said on the samples that ran, against what they did."""
     c = n["cert"]
     said = c["certified_tracked"] + c["certified_failed"]
     s = (f"The nominal certificate holds on the linearisations of {said} of {said + c['uncertified_tracked'] + c['uncertified_failed']} "
@@ -53,11 +50,11 @@ def generic(campaign, nums: dict) -> str:
         top = n["sensitivity"][0] if n["sensitivity"] else None
         lo, hi = _metric_range(rs, campaign.metric)
         s = (f"**{e}**: {o['tracked']} of {n['rows']} samples tracked, {o['failed']} failed, {o['diverged']} diverged, "
-             f"{o['error']} errors; `{campaign.metric}` from {_g(lo, ' m')} to {_g(hi, ' m')} over the runs that completed.")
+             f"{o['error']} errors; `{campaign.metric}` from {maybe(lo, ' m')} to {maybe(hi, ' m')} over the runs that completed.")
         if top is not None and math.isfinite(top["spearman_rho"]):
             s += (f" The factor that matters most is `{top['factor']}` (rank correlation {top['spearman_rho']:+.2f}"
                   + (f", first-order index {top['sobol_first_order']:.2f}" if "sobol_first_order" in top else "") + ").")
-        s += " " + _cert_sentence(n)
+        s += " " + cert_sentence(n)
         out.append(s)
     return "\n\n".join(out)
 
@@ -77,7 +74,7 @@ def offsets(campaign, nums: dict) -> str:
                    f"corrected. The heading offset turns the whole driven path about the start: `max_dist_m` median "
                    f"{np.median(small):.3g} m with a heading offset under 0.03 rad, {np.median(large) if large.size else float('nan'):.3g} m "
                    f"above 0.07 rad (largest {mx.max():.3g} m); {n['outcomes']['tracked']} of {n['rows']} stay within "
-                   f"{campaign.success_threshold * 100:g} cm. " + _cert_sentence(n))
+                   f"{campaign.success_threshold * 100:g} cm. " + cert_sentence(n))
     return ("The law feeds back wheel angles and rates only (eqs. 27-30): a start off the reference is an error the "
             "controller never measures, so the robot drives the reference's wheel motions from the wrong place. "
             + " ".join(out) + " The certificate is about the wheel-angle error dynamics (eq. 30), which are stable: "
@@ -107,14 +104,14 @@ def friction(campaign, nums: dict) -> str:
          f"{n['rows']} samples tracked within {campaign.success_threshold * 100:g} cm. ")
     if sp["failed_max"] is not None:
         ok_low = [r["max_dist_m"] for r in rs if r["success"]]
-        s += (f"Every failure had friction at or below {_g(sp['failed_max'])} (worst `max_dist_m` "
-              f"{_g(max(r['max_dist_m'] for r in rs if not r['success']), ' m')}); the lowest friction that tracked is "
-              f"{_g(sp['tracked_min'])}" + (f" (its `max_dist_m` at most {_g(max(ok_low), ' m')})" if ok_low else "")
+        s += (f"Every failure had friction at or below {maybe(sp['failed_max'])} (worst `max_dist_m` "
+              f"{maybe(max(r['max_dist_m'] for r in rs if not r['success']), ' m')}); the lowest friction that tracked is "
+              f"{maybe(sp['tracked_min'])}" + (f" (its `max_dist_m` at most {maybe(max(ok_low), ' m')})" if ok_low else "")
               + ": the boundary lies near the demand. ")
     else:
-        s += (f"None failed down to friction {_g(sp['tracked_min'])}, {sp['tracked_min'] / mu:.2g} times the demand "
-              f"(largest `max_dist_m` {_g(max(r['max_dist_m'] for r in rs), ' m')}). ")
-    return s + _cert_sentence(n) + (" The reduced model rolls without slip, so the certificate cannot see friction: "
+        s += (f"None failed down to friction {maybe(sp['tracked_min'])}, {sp['tracked_min'] / mu:.2g} times the demand "
+              f"(largest `max_dist_m` {maybe(max(r['max_dist_m'] for r in rs), ' m')}). ")
+    return s + cert_sentence(n) + (" The reduced model rolls without slip, so the certificate cannot see friction: "
                                     "a certified sample that failed is a slip failure the paper's analysis misses.")
 
 
@@ -128,9 +125,9 @@ def encoder(campaign, nums: dict) -> str:
     v = [r["max_abs_voltage_v"] for r in rs if r["status"] == "ok"]
     s = (f"{n['outcomes']['tracked']} of {n['rows']} samples tracked within {campaign.success_threshold * 100:g} cm, "
          f"{n['outcomes']['diverged']} diverged. ")
-    s += (f"Tracked samples had from {_g(cp['tracked_min'])} counts per turn and rate noise up to "
-          f"{_g(nz['tracked_max'], ' rad/s')}; " if cp["n_tracked"] else "")
-    s += (f"failures had as few as {_g(cp['failed_min'])} counts and rate noise up to {_g(nz['failed_max'], ' rad/s')}. "
+    s += (f"Tracked samples had from {maybe(cp['tracked_min'])} counts per turn and rate noise up to "
+          f"{maybe(nz['tracked_max'], ' rad/s')}; " if cp["n_tracked"] else "")
+    s += (f"failures had as few as {maybe(cp['failed_min'])} counts and rate noise up to {maybe(nz['failed_max'], ' rad/s')}. "
           if cp["n_failed"] else "none failed. ")
     top = n["sensitivity"][0] if n["sensitivity"] else None
     if top is not None and math.isfinite(top["spearman_rho"]):
@@ -138,7 +135,7 @@ def encoder(campaign, nums: dict) -> str:
     if v:
         s += (f"Through the large gains the noise shows up in the voltage: peak commanded voltage {min(v):.3g} to "
               f"{max(v):.3g} V (47 V noise-free). ")
-    return s + _cert_sentence(n) + " The certificate is of the noise-free loop."
+    return s + cert_sentence(n) + " The certificate is of the noise-free loop."
 
 
 def control_period(campaign, nums: dict) -> str:
@@ -151,13 +148,13 @@ def control_period(campaign, nums: dict) -> str:
         ran = sorted({r["simulation.control_period_s"] for r in rs if r["status"] == "ok"
                       and all(q["status"] == "ok" for q in rs if q["simulation.control_period_s"] == r["simulation.control_period_s"])})
         div = sorted({r["simulation.control_period_s"] for r in rs if r["status"] == "diverged"})
-        out.append(f"**{e}** completes every run up to {_g(max(ran) * 1e3 if ran else None, ' ms')} and diverges from "
-                   f"{_g(min(div) * 1e3 if div else None, ' ms')} on ({n['outcomes']['tracked']} of {n['rows']} tracked).")
+        out.append(f"**{e}** completes every run up to {maybe(max(ran) * 1e3 if ran else None, ' ms')} and diverges from "
+                   f"{maybe(min(div) * 1e3 if div else None, ' ms')} on ({n['outcomes']['tracked']} of {n['rows']} tracked).")
     s = (f"The zero-order-hold loop linearised at the nominal points (eq. 26) has spectral radius below 1 up to "
-         f"{_g(max(stable) * 1e3 if stable else None, ' ms')} and above from {_g(min(unstable) * 1e3 if unstable else None, ' ms')} "
+         f"{maybe(max(stable) * 1e3 if stable else None, ' ms')} and above from {maybe(min(unstable) * 1e3 if unstable else None, ' ms')} "
          f"(docs/control-rate.md: limit 1.35 ms). " + " ".join(out))
     n0 = next(iter(nums.values()))
-    return s + " " + _cert_sentence(n0) + (" The continuous-time certificate is the same for every period: it cannot "
+    return s + " " + cert_sentence(n0) + (" The continuous-time certificate is the same for every period: it cannot "
                                            "see the hold, and certifies periods at which both engines diverge.")
 
 

@@ -1,6 +1,6 @@
 """Generated Markdown documents: write them, or ``--check`` that the committed text is what the generator makes.
 
-Two kinds of generated text:
+Two kinds of generated text (every document is built by ``python -m docs.build NAME``):
 
 * a **whole document** (``docs/validation.md``, ``docs/control-rate.md``): the generator makes every line;
 * **marked sections** of a hand-written document (the contact-study tables of ``mjcf/README.md``, the

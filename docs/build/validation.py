@@ -1,7 +1,7 @@
-"""The Markdown of ``docs/validation.md`` from the numbers of :func:`wmr_mj.checks.validation_report.collect`.
+"""``docs/validation.md`` (with ``docs/validation.json`` and the figures in ``docs/figures``) from the
+numbers of :func:`wmr_mj.checks.validation_report.validate`: ``python -m docs.build validation``.
 
-Pure functions of the data: the same numbers give the same text, so ``wmr-mj report --check`` can
-compare exactly. Numbers at round-off level are printed as bounds (:func:`tiny`), the date, git
+Pure functions of the data: the same numbers give the same text, so ``--check`` can compare exactly. Numbers at round-off level are printed as bounds (:func:`tiny`), the date, git
 revision and package versions go into an unchecked block. The section ``validation-summary`` is
 copied verbatim into ``README.md``.
 """
@@ -11,13 +11,16 @@ from __future__ import annotations
 import datetime as _dt
 from pathlib import Path
 
-from wmr_mj.checks.docgen import UNCHECKED_BEGIN, UNCHECKED_END, section_text
-from wmr_mj.checks.validation_claims import (certificate_verdict, claims, error_ratios, gain_verdict, ratio_range,
-                                             reproduced, sig, supply_verdict, tiny)
+from docs.build.numbers import ratio_range, sci, sig, tiny
+from docs.build.sections import UNCHECKED_BEGIN, UNCHECKED_END, section_text, update_copies, update_document
+from wmr_mj.checks.validation_claims import certificate_verdict, claims, error_ratios, gain_verdict, reproduced, \
+    supply_verdict
 
-__all__ = ["render_report", "render_summary", "COMMAND_NAME"]
+__all__ = ["render_report", "render_summary", "build", "data_path", "COMMAND", "DOCUMENT", "FIGURES"]
 
-COMMAND_NAME = "wmr-mj report --out docs/validation.md --figures docs/figures --force"
+COMMAND = "python -m docs.build validation"
+DOCUMENT = Path("docs/validation.md")
+FIGURES = Path("docs/figures")
 _KEYS3 = ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m")
 
 
@@ -26,12 +29,11 @@ def _f(x) -> str:
 
 
 def _e(x, floor: float = 1e-12) -> str:
-    """Scientific with 3 decimals, or a bound below ``floor`` (round-off)."""
-    return tiny(x, floor) if abs(x) < floor else f"{x:.3e}"
+    return sci(x, 3, floor)
 
 
 def _e2(x, floor: float = 1e-12) -> str:
-    return tiny(x, floor) if abs(x) < floor else f"{x:.2e}"
+    return sci(x, 2, floor)
 
 
 def _three(m: dict, scale: float, fmt: str) -> str:
@@ -91,8 +93,7 @@ def _provenance(out_path: Path, figures_dir: Path | None) -> list[str]:
 
     rev = git_revision()
     vers = package_versions()
-    cmd = f"wmr-mj report --out {Path(out_path).as_posix()}" + (
-        f" --figures {Path(figures_dir).as_posix()}" if figures_dir else "") + " --force"
+    cmd = COMMAND
     return [UNCHECKED_BEGIN,
             f"Made by `{cmd}` on {_dt.date.today().isoformat()} (git {rev.get('revision', 'unknown')[:10]}"
             + (", dirty" if rev.get("dirty") == "true" else "") + "); "
@@ -104,15 +105,15 @@ def render_report(data: dict, out_path: Path, figures_dir: Path | None, figure_l
     """The whole report."""
     S = data["scenarios"]
     L = ["# Validation: the paper, the analytic model, and MuJoCo\n",
-         "Generated from fresh runs; do not edit by hand. Regenerate with `wmr-mj report --force` (add "
-         "`--figures docs/figures` for the figures), check with `wmr-mj report --check` (it fails on any "
-         "difference outside the unchecked blocks).\n"]
+         f"Generated from fresh runs; do not edit by hand. Regenerate with `{COMMAND}` (it also draws the "
+         f"figures in `docs/figures`), check with `{COMMAND} --check` (it fails on any difference outside the "
+         "unchecked blocks).\n"]
     L += _provenance(out_path, figures_dir)
     L.append("Errata of the paper's equations, with the test that shows each: [paper-errata.md](paper-errata.md).\n")
     L.append("## Summary\n")
     L.append("Corrected model, the paper's gains, 2 kHz control, starting on a feasible reference. `README.md` "
              "copies this section.\n")
-    L.append(section_text("validation-summary", COMMAND_NAME, render_summary(data)) + "\n")
+    L.append(section_text("validation-summary", COMMAND, render_summary(data)) + "\n")
 
     L.append("## 1. Tracking: the paper against our analytic engine against MuJoCo\n")
     L.append("COM S against its reference at equal time, 50 s, starting on the feasible reference, the paper's "
@@ -214,3 +215,42 @@ def _closed_loop(L: list, data: dict) -> None:
              f"{lr['analytic']['max_dist_m']:.3e} m, MuJoCo {lr['mujoco']['max_dist_m']:.3e} m; MuJoCo's mean distance "
              f"error over the first quarter {lr['mujoco_mean_dist_first_quarter_m']:.3e} m and the last quarter "
              f"{lr['mujoco_mean_dist_last_quarter_m']:.3e} m.\n")
+
+
+def data_path(out_path: Path) -> Path:
+    """The numbers behind the report, beside it (``docs/validation.json``): the report is a pure function
+    of them, which ``tests/test_validation_report.py`` checks without rerunning."""
+    return Path(out_path).with_suffix(".json")
+
+
+def figure_links(out_path: Path, figures_dir: Path) -> list[tuple[str, str]]:
+    """(label, link relative to the report) of every figure the build draws."""
+    import os
+
+    from wmr_mj.checks.compare import FIGURE_NAMES
+    from wmr_mj.checks.validation_report import SCENARIOS
+    from wmr_mj.recording.figures import FIGURE_NAMES as TRACKING_FIGURE_NAMES
+
+    base = Path(os.path.relpath(Path(figures_dir).resolve(), Path(out_path).resolve().parent))
+    return [(f"{n}: {Path(f).stem}", (base / n / f).as_posix()) for n in SCENARIOS
+            for f in (*TRACKING_FIGURE_NAMES, *FIGURE_NAMES)]
+
+
+def build(check: bool, progress=None, out: Path = DOCUMENT, figures_dir: Path | None = FIGURES) -> list:
+    """Validate, render and write (or ``check``) the report, ``README.md``'s copy of its summary and, when
+    writing, ``docs/validation.json`` and the figures (``figures_dir``; None: none). Returns the
+    :class:`~docs.build.sections.DocResult` of each document."""
+    from wmr_mj.checks.validation_report import validate, write_figures
+    from wmr_mj.output import write_json_atomic
+
+    if check:
+        figures_dir = None
+    res = validate(keep_series=figures_dir is not None, progress=progress)
+    if figures_dir is not None:
+        write_figures(res.series, figures_dir)
+    links = figure_links(out, figures_dir) if figures_dir is not None else []
+    text = render_report(res.data, out, figures_dir, links)
+    docs = [update_document(out, text, check=check), *update_copies(text, out, COMMAND, check=check)]
+    if not check:
+        write_json_atomic(data_path(out), res.data)
+    return docs

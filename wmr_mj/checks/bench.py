@@ -25,7 +25,7 @@ import warnings
 
 import numpy as np
 
-__all__ = ["cmd_bench", "run_bench", "add_arguments", "summary_text", "doc_text"]
+__all__ = ["cmd_bench", "run_bench", "median_run", "add_arguments"]
 
 
 def _per_call_us(fn, n: int) -> float:
@@ -139,90 +139,25 @@ def add_arguments(p) -> None:
     p.add_argument("scenario", nargs="?", default=None, help="scenario .toml or packaged name (default paper_circle)")
     p.add_argument("--repeat", type=int, default=1, metavar="N", help="measure N times, report the median ratio")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--doc", metavar="FILE", nargs="?", const="docs/performance.md", default=None,
-                   help="write the figures into the generated sections bench and bench-summary of FILE "
-                        "(default docs/performance.md) and README.md's copy; machine-dependent, never checked")
 
 
-def _machine() -> str:
-    import os
-    import platform
-    from pathlib import Path
+def median_run(runs: list[dict]) -> dict:
+    """The run of ``runs`` (:func:`run_bench`) with the median ratio (the lower of the two middle ones)."""
+    import statistics
 
-    cpu = "unknown CPU"
-    try:
-        cpu = next(line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                   if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    return f"{cpu}, {n} cores, {platform.system()}, Python {platform.python_version()}, 1-minute load {load:.1f}"
-
-
-def summary_text(r: dict, machine: str) -> str:
-    """One paragraph of the headline figures (``README.md`` copies it)."""
-    p = r["profile"]
-    return (f"Measured ({machine}; MuJoCo {r['mujoco_version']}), {r['scenario']}: "
-            f"{r['closed_loop_steps_per_s']:,.0f} closed-loop steps/s against {r['bare_steps_per_s']:,.0f} bare, "
-            f"ratio {r['ratio']:.2f} ({'the compiled loop' if r['compiled_loop'] else 'the Python loop'}), "
-            f"{r['realtime_factor']:.0f}x real time; the Python loop (compiled=False) reaches ratio "
-            f"{r['python_loop_ratio']:.2f}: of its {p['python_loop_us_per_tick']:.1f} us "
-            f"per control tick, {p['physics_split_us_per_tick']:.1f} us are MuJoCo's step (split in mj_step1/mj_step2), "
-            f"{p['sensor_copy_and_ctrl_us_per_tick']:.2f} us copying the sensors and setting the controls, "
-            f"{p['controller_us_per_tick']:.2f} us the controller, and the rest the loop's own Python.\n")
-
-
-def doc_text(r: dict, machine: str, runs: list[dict]) -> str:
-    """The ``bench`` section: every figure of the (median) run, and the ratios of all runs."""
-    p = r["profile"]
-    ratios = ", ".join(format(x["ratio"], ".3f") for x in runs)
-    L = [f"Machine: {machine}. {len(runs)} measurement(s); the figures of the run with the median ratio "
-         f"(ratios: {ratios}).", "",
-         "| quantity | value |", "|---|---|",
-         f"| physics steps ({r['physics_timestep_s'] * 1e3:g} ms), substeps per tick | {r['physics_steps']}, {r['substeps']} |",
-         f"| closed loop | {r['closed_loop_steps_per_s']:,.0f} steps/s ({r['closed_loop_wall_s']:.3f} s) |",
-         f"| bare `mujoco.rollout` | {r['bare_steps_per_s']:,.0f} steps/s ({r['bare_wall_s']:.3f} s) |",
-         f"| ratio closed / bare | {r['ratio']:.3f} ({'compiled loop' if r['compiled_loop'] else 'Python loop'}) |",
-         f"| Python loop (`compiled=False`) | {r['python_loop_steps_per_s']:,.0f} steps/s, ratio {r['python_loop_ratio']:.3f} |",
-         f"| real-time factor | {r['realtime_factor']:.1f} |"]
-    for k, label in (("closed_loop_us_per_tick", "closed loop, per tick [us]"),
-                     ("python_loop_us_per_tick", "Python loop, per tick [us]"),
-                     ("physics_split_us_per_tick", "physics, mj_step1 + mj_step2 [us]"),
-                     ("physics_mj_step_us_per_tick", "physics, plain mj_step [us]"),
-                     ("bare_rollout_us_per_tick", "physics, rollout [us]"),
-                     ("controller_us_per_tick", "controller [us]"),
-                     ("sensor_copy_and_ctrl_us_per_tick", "sensor copy and controls [us]")):
-        L.append(f"| {label} | {p[k]:.2f} |")
-    return "\n".join(L) + "\n"
+    med = statistics.median_low([x["ratio"] for x in runs])
+    return next(x for x in runs if x["ratio"] == med)
 
 
 def cmd_bench(args) -> int:
-    """``wmr-mj bench [SCENARIO] [--repeat N] [--json] [--doc [FILE]]``."""
-    import statistics
-    from pathlib import Path
-
+    """``wmr-mj bench [SCENARIO] [--repeat N] [--json]``."""
     from wmr_mj.errors import ConfigError
 
     repeat = int(getattr(args, "repeat", 1) or 1)
     if repeat < 1 or repeat > 100:
         raise ConfigError(f"--repeat: an integer in [1, 100], got {repeat}")
-    doc = getattr(args, "doc", None)
-    if doc is not None and not Path(doc).is_file():
-        raise ConfigError(f"--doc: {doc} does not exist")
     runs = [run_bench(getattr(args, "scenario", None)) for _ in range(repeat)]
-    med = statistics.median_low([x["ratio"] for x in runs])
-    r = next(x for x in runs if x["ratio"] == med)
-    if doc is not None:
-        from wmr_mj.checks.docgen import update_copies, update_sections
-
-        machine = _machine()
-        cmd = "wmr-mj bench --doc docs/performance.md"
-        res = update_sections(Path(doc), {"bench-summary": summary_text(r, machine),
-                                          "bench": doc_text(r, machine, runs)}, cmd, check=False)
-        for d in [res, *update_copies(Path(doc).read_text(encoding="utf-8"), Path(doc), cmd, check=False)]:
-            if not getattr(args, "json", False):
-                print(d.summary())
+    r = median_run(runs)
     if getattr(args, "json", False):
         print(json.dumps({**r, "ratios": [x["ratio"] for x in runs]} if repeat > 1 else r, indent=2))
         return 0

@@ -1,21 +1,17 @@
-"""``docs/certificates.md``: the paper's SQS gain against LMI gains, certificates beside physics.
+"""The paper's SQS gain against LMI gains, certificates beside physics: every number of ``docs/certificates.md``.
 
-``python -m wmr_mj.checks.certificates_report --out docs/certificates.md --force`` regenerates it;
-``--check`` regenerates it in memory and compares with the file (numbers to 1 % relative, timings
-excluded), exit code 1 if they differ. For each of the paper's scenarios and each gain (``sqs``,
+For each of the paper's scenarios and each gain (``sqs``,
 ``lmi_min_gain`` at the SQS gain's decay rate, ``lmi_max_decay`` under the default peak-voltage bound)
 it computes the LMI figures (:func:`wmr_mj.design.lmi_report.lmi_report`: decay rate, certified box,
 certified control period, each with its independent check) and runs on both engines: the nominal
 robot, the nominal robot on a 48 V supply, and the corner runs of the certified box
-(:mod:`wmr_mj.checks.certified_runs`). Every verdict in the document is computed from these numbers.
+(:mod:`wmr_mj.checks.certified_runs`). Every verdict in the document is computed from these numbers; the
+document renders them (``python -m docs.build certificates`` in a clone).
 """
 
 from __future__ import annotations
 
-import argparse
 import itertools
-import json
-import re
 import sys
 import time
 from pathlib import Path
@@ -23,14 +19,13 @@ from pathlib import Path
 import numpy as np
 
 from wmr_mj.checks.certified_runs import HOLD_WHEEL_ERROR_RAD, OUTSIDE_FACTOR, corner_set, gain_setup, run_corner
-from wmr_mj.checks.certificates_render import render
 from wmr_mj.design import design_for
 from wmr_mj.design.lmi_design import LMIOptions, design_models
 from wmr_mj.design.lmi_report import lmi_report
 from wmr_mj.output import jsonable
 from wmr_mj.scenario import load_scenario
 
-__all__ = ["compute", "main", "SCENARIOS", "GAINS", "same_document"]
+__all__ = ["compute", "corner_sampling", "add_corner_sampling", "SCENARIOS", "GAINS", "ENGINES", "SUPPLY_V", "BOX_RUN_S"]
 
 SCENARIOS = ("paper_circle", "paper_ellipse")
 GAINS = ("sqs", "lmi_min_gain", "lmi_max_decay")
@@ -87,39 +82,81 @@ def add_corner_sampling(data: dict) -> dict:
     return data
 
 
-def compute(quiet: bool = True, scenarios=SCENARIOS, with_corners: bool = True) -> dict:
-    """Every number of the document (JSON-able)."""
+def _gain_lmi(name: str, g: str) -> dict:
+    """The LMI figures of gain ``g`` on the packaged scenario ``name`` (one task of :func:`compute`)."""
+    opts = LMIOptions()
+    sc = load_scenario(name)
+    t = time.perf_counter()
+    lr = lmi_report(sc, design_for(sc), g, opts, certify_box=True, control_period=True, models=design_models(sc))
+    K = np.asarray(lr.K)
+    return {"lmi": jsonable(lr.as_json()), "lmi_wall_time_s": time.perf_counter() - t,
+            "initial_feedback_v": float(np.max(np.abs(opts.initial_errors() @ K.T)))}
+
+
+def _nominal_runs(name: str, K) -> dict:
+    """The nominal robot's full-length runs with the gain ``K``, on an unlimited and on a 48 V supply, both engines."""
+    sc = load_scenario(name)
+    runs = {}
+    for label, scen in (("nominal", sc), ("supply_48v", sc.with_overrides(controller={"supply_voltage_v": SUPPLY_V}))):
+        setup = gain_setup(scen, K)
+        base = corner_set({"joint": {"box": {}, "at_cap": True}, "per_parameter": {}})[0]
+        runs[label] = {e: run_corner(setup, base, e)["metrics"] for e in ENGINES}
+    return runs
+
+
+def _corner_runs(name: str, K, runs: list, engine: str) -> list[dict]:
+    """The box runs ``runs`` (:class:`~wmr_mj.checks.certified_runs.CornerRun`) of the gain ``K`` on ``engine``."""
+    setup = gain_setup(load_scenario(name), K, BOX_RUN_S)
+    return [run_corner(setup, c, engine) for c in runs]
+
+
+def compute(quiet: bool = True, scenarios=SCENARIOS, with_corners: bool = True, workers: int | None = 0) -> dict:
+    """Every number of the document (JSON-able), the independent parts on ``workers`` processes
+    (:func:`wmr_mj.checks.parallel.run_tasks`; the numbers do not depend on it): first the LMI figures of every
+    gain, then every run."""
+    from wmr_mj.checks.parallel import Task, run_tasks
+
+    progress = None if quiet else (lambda m: _say(m, False))
     opts = LMIOptions()
     out = {"options": {"peak_feedback_v": opts.peak_feedback_v, "initial_error_rad": opts.initial_error_rad,
                        "initial_rate_error_rad_s": opts.initial_rate_error_rad_s, "supply_v": SUPPLY_V,
                        "hold_wheel_error_rad": HOLD_WHEEL_ERROR_RAD, "outside_factor": OUTSIDE_FACTOR,
                        "box_run_s": BOX_RUN_S},
            "scenarios": {}}
+    pairs = [(name, g) for name in scenarios for g in GAINS]
+    lmis = run_tasks([Task(_gain_lmi, p, cost=1, label=f"{p[0]}: {p[1]}: LMI certificates") for p in pairs],
+                     workers, progress)
+    tasks, where = [], []
+    for (name, g), row in zip(pairs, lmis):
+        K = row["lmi"]["K"]
+        tasks.append(Task(_nominal_runs, (name, K), cost=5, label=f"{name}: {g}: nominal and 48 V runs"))
+        where.append((name, g, "runs", None))
+        if with_corners:
+            cs = corner_set(row["lmi"]["certified_box"])
+            half = (len(cs) + 1) // 2
+            for e in ENGINES:
+                for part in (cs[:half], cs[half:]):
+                    if part:
+                        tasks.append(Task(_corner_runs, (name, K, part, e), cost=len(part),
+                                          label=f"{name}: {g}: {len(part)} box runs on {e}"))
+                        where.append((name, g, "corners", e))
+    results = run_tasks(tasks, workers, progress)
+    corner_rows = {p: [] for p in pairs}
+    for (name, g, kind, e), res in zip(where, results):
+        if kind == "runs":
+            lmis[pairs.index((name, g))]["runs"] = res
+        else:
+            corner_rows[(name, g)].extend(res)
     for name in scenarios:
         sc = load_scenario(name)
-        rep = design_for(sc)
-        models = design_models(sc)
-        x0 = opts.initial_errors()
         gains = {}
         for g in GAINS:
-            _say(f"{name}: {g}: LMI certificates", quiet)
-            t = time.perf_counter()
-            lr = lmi_report(sc, rep, g, opts, certify_box=True, control_period=True, models=models)
-            js = jsonable(lr.as_json())
-            K = np.asarray(lr.K)
-            row = {"lmi": js, "lmi_wall_time_s": time.perf_counter() - t,
-                   "initial_feedback_v": float(np.max(np.abs(x0 @ K.T)))}
-            runs = {}
-            for label, scen in (("nominal", sc), ("supply_48v", sc.with_overrides(controller={"supply_voltage_v": SUPPLY_V}))):
-                setup = gain_setup(scen, K)
-                base = corner_set({"joint": {"box": {}, "at_cap": True}, "per_parameter": {}})[0]
-                runs[label] = {e: run_corner(setup, base, e)["metrics"] for e in ENGINES}
-            row["runs"] = runs
+            row = lmis[pairs.index((name, g))]
             if with_corners:
-                setup = gain_setup(sc, K, BOX_RUN_S)
-                cs = corner_set(js["certified_box"])
-                _say(f"{name}: {g}: {len(cs)} box runs on {', '.join(ENGINES)}", quiet)
-                rows = [run_corner(setup, c, e) for c in cs for e in ENGINES]
+                cs = corner_set(row["lmi"]["certified_box"])
+                # the rows in the order of the serial loop: every robot on every engine
+                by = {(r["label"], r["engine"]): r for r in corner_rows[(name, g)]}
+                rows = [by[(c.label, e)] for c in cs for e in ENGINES]
                 row["corner_runs"] = {
                     "n_robots": len(cs),
                     "inside": {e: _summary([r for r in rows if r["inside"] and r["engine"] == e]) for e in ENGINES},
@@ -129,79 +166,8 @@ def compute(quiet: bool = True, scenarios=SCENARIOS, with_corners: bool = True) 
                                       "max_wheel_error_rad": r["metrics"]["max_wheel_error_rad"],
                                       "max_dist_m": r["metrics"]["max_dist_m"]} for r in rows if not r["inside"]],
                 }
-            gains[g] = row
+            gains[g] = {k: row[k] for k in ("lmi", "lmi_wall_time_s", "initial_feedback_v", "runs", "corner_runs")
+                        if k in row}
         out["scenarios"][name] = {"gains": gains, "paper": {k: sc.paper.get(k) for k in ("gamma",)},
                                   "F_abscissa": float(np.max(np.linalg.eigvals(np.asarray(sc.design["F"])).real))}
     return add_corner_sampling(jsonable(out))
-
-
-_NUM = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
-_TIMES = re.compile(r"<!-- times -->.*?<!-- /times -->", re.S)
-
-
-def same_document(a: str, b: str, rel: float = 1e-2) -> tuple[bool, str]:
-    """Equal up to numbers within ``rel`` and the timings section; ``(equal, first difference)``."""
-    a, b = _TIMES.sub("", a), _TIMES.sub("", b)
-    la, lb = a.splitlines(), b.splitlines()
-    if len(la) != len(lb):
-        return False, f"{len(la)} lines against {len(lb)}"
-    for i, (x, y) in enumerate(zip(la, lb)):
-        if _NUM.sub("#", x) != _NUM.sub("#", y):
-            return False, f"line {i + 1}: {x!r} != {y!r}"
-        for u, v in zip(_NUM.findall(x), _NUM.findall(y)):
-            fu, fv = float(u), float(v)
-            if abs(fu - fv) > rel * max(abs(fu), abs(fv)) + 1e-12:
-                return False, f"line {i + 1}: {u} != {v}: {x!r}"
-    return True, ""
-
-
-def main(argv=None) -> int:
-    from wmr_mj.errors import ConfigError
-
-    ap = argparse.ArgumentParser(prog="python -m wmr_mj.checks.certificates_report",
-                                 description="Regenerate docs/certificates.md (LMI certificates against physics).")
-    ap.add_argument("--out", default="docs/certificates.md", help="the Markdown file (default docs/certificates.md)")
-    ap.add_argument("--check", action="store_true", help="compare a fresh document with --out; exit 1 if different")
-    ap.add_argument("--force", action="store_true", help="overwrite --out")
-    ap.add_argument("--save-json", metavar="FILE", help="also write every computed number to FILE (JSON)")
-    ap.add_argument("--from-json", metavar="FILE", help="render the numbers a --save-json run saved (no runs)")
-    a = ap.parse_args(argv)
-    out = Path(a.out)
-    try:
-        if a.check and not out.exists():
-            raise ConfigError(f"--out: {out} does not exist; nothing to check")
-        if not a.check and out.exists() and not a.force:
-            raise ConfigError(f"--out: {out} exists; use --force to overwrite it")
-        quiet = not sys.stderr.isatty()
-        t0 = time.perf_counter()
-        if a.from_json:
-            f = Path(a.from_json)
-            if not f.is_file():
-                raise ConfigError(f"--from-json: {f} is not a file")
-            data = add_corner_sampling(json.loads(f.read_text(encoding="utf-8")))
-            wall = data.get("wall_time_s", 0.0)
-        else:
-            data = compute(quiet=quiet)
-            wall = time.perf_counter() - t0
-            data["wall_time_s"] = wall
-        text = render(data, wall)
-        if a.save_json:
-            from wmr_mj.output import write_json_atomic
-
-            write_json_atomic(Path(a.save_json), data)
-    except ConfigError as e:
-        print(f"wmr-mj: error: {e}", file=sys.stderr)
-        return 2
-    if a.check:
-        ok, why = same_document(out.read_text(encoding="utf-8"), text)
-        print(f"{out}: {'up to date' if ok else 'differs: ' + why}")
-        return 0 if ok else 1
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(out)
-    print(f"wrote {out}")
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

@@ -14,8 +14,7 @@ import sys
 
 from wmr_mj.errors import ConfigError
 
-__all__ = ["OneLineParser", "standalone_main", "number_list", "positive_number", "add_doc_arguments",
-           "EXIT_BAD_INPUT"]
+__all__ = ["OneLineParser", "standalone_main", "number_list", "positive_number", "EXIT_BAD_INPUT"]
 
 EXIT_BAD_INPUT = 2
 
@@ -48,14 +47,6 @@ def number_list(name: str, text: str, lo: float, hi: float) -> list[float]:
     if not vals or not all(math.isfinite(v) and lo < v <= hi for v in vals):
         raise ConfigError(f"{name}: a comma-separated list of numbers in ({lo:g}, {hi:g}], got {text!r}")
     return vals
-
-
-def add_doc_arguments(p: argparse.ArgumentParser, document: str) -> None:
-    """``--doc FILE`` (regenerate the generated parts of a document) and ``--check`` (compare instead)."""
-    p.add_argument("--doc", metavar="FILE", nargs="?", const=document, default=None,
-                   help=f"regenerate the document made from this study (default {document}) with its fixed settings")
-    p.add_argument("--check", action="store_true",
-                   help="with --doc: write nothing, exit 1 with a diff summary if the document differs")
 
 
 def standalone_main(prog: str, description: str, add_arguments, command, argv=None) -> int:

@@ -3,10 +3,8 @@
 ``wmr-mj contact-study [SCENARIO]`` runs the scenario on the MuJoCo engine with the chosen contact
 settings and with one change at a time (:data:`ROWS`), and prints a Markdown table of the maximum
 distance error, the heading error at the end, the mean side and longitudinal wheel slip (from
-``TimeSeries.info``) and the settled contact penetration. ``wmr-mj contact-study --doc`` regenerates
-the tables of both paper scenarios in ``mjcf/README.md`` (its generated sections
-``contact-study-paper_circle`` and ``contact-study-paper_ellipse``); ``--doc --check`` checks them.
-``python -m wmr_mj.checks.contact_study`` is the same command.
+``TimeSeries.info``) and the settled contact penetration; ``mjcf/README.md`` holds the tables of both
+paper scenarios (:data:`DOC_SCENARIOS`). ``python -m wmr_mj.checks.contact_study`` is the same command.
 """
 
 from __future__ import annotations
@@ -15,11 +13,8 @@ import json
 import sys
 import time
 import warnings
-from pathlib import Path
 
-from wmr_mj.checks.command import add_doc_arguments, standalone_main
-from wmr_mj.checks.docgen import EXIT_CHECK_FAILED, update_sections
-from wmr_mj.errors import ConfigError
+from wmr_mj.checks.command import standalone_main
 
 __all__ = ["ROWS", "study_rows", "table", "add_arguments", "cmd_contact_study", "DOC_SCENARIOS"]
 
@@ -40,7 +35,6 @@ ROWS = (
 
 #: Scenarios whose tables ``mjcf/README.md`` holds.
 DOC_SCENARIOS = ("paper_circle", "paper_ellipse")
-COMMAND = "wmr-mj contact-study --doc mjcf/README.md"
 
 _HEADER = ("| contact setting | max distance error [m] | heading error at end [rad] | mean side slip [mm/s] | "
            "mean longitudinal slip R, L [mm/s] | settled penetration [um] |\n|---|---|---|---|---|---|")
@@ -98,47 +92,23 @@ def add_arguments(p) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", default=[],
                    help="override a scenario key (TOML value); repeatable")
-    add_doc_arguments(p, "mjcf/README.md")
 
 
 def cmd_contact_study(args) -> int:
     """Entry point of ``wmr-mj contact-study``."""
     from wmr_mj.engines import get_engine
     from wmr_mj.output import ProgressBar, jsonable, progress_enabled
-    from wmr_mj.scenario.loading import load_scenario, packaged_scenario
     from wmr_mj.scenario.overrides import scenario_from_args
 
-    if args.check and args.doc is None:
-        args.doc = "mjcf/README.md"
-    if args.doc is not None and (args.scenario is not None or args.set):
-        raise ConfigError("--doc: the document's tables have fixed settings; drop SCENARIO and --set (or drop --doc)")
-    if args.doc is None:
-        sc = scenario_from_args(args)
-        get_engine("mujoco")
-        rows = study_rows(sc, ProgressBar(f"contact study {sc.name}", progress_enabled(args)))
-        if args.json:
-            print(json.dumps(jsonable({"scenario": sc.name, "rows": rows}), indent=2))
-        else:
-            print(f"scenario {sc.name}, MuJoCo engine, {sc.simulation['duration_s']:g} s")
-            print(table(rows), end="")
-        return 0
-    path = Path(args.doc)
-    if not path.is_file():
-        raise ConfigError(f"--doc: {path} does not exist")
+    sc = scenario_from_args(args)
     get_engine("mujoco")
-    bar = ProgressBar("contact study document", progress_enabled(args))
-    bodies, data = {}, {}
-    for i, name in enumerate(DOC_SCENARIOS):
-        sc = load_scenario(packaged_scenario(name))
-        rows = study_rows(sc, lambda f, i=i: bar((i + f) / len(DOC_SCENARIOS)))
-        data[name] = rows
-        bodies[f"contact-study-{name}"] = table(rows)
-    res = update_sections(path, bodies, COMMAND, check=args.check)
+    rows = study_rows(sc, ProgressBar(f"contact study {sc.name}", progress_enabled(args)))
     if args.json:
-        print(json.dumps(jsonable({"document": res.as_dict(), "rows": data}), indent=2))
+        print(json.dumps(jsonable({"scenario": sc.name, "rows": rows}), indent=2))
     else:
-        print(res.summary(), file=sys.stdout if res.up_to_date else sys.stderr)
-    return 0 if res.up_to_date else EXIT_CHECK_FAILED
+        print(f"scenario {sc.name}, MuJoCo engine, {sc.simulation['duration_s']:g} s")
+        print(table(rows), end="")
+    return 0
 
 
 def main(argv=None) -> int:

@@ -2,9 +2,8 @@
 
 ``wmr-mj control-rate [SCENARIO]`` prints the table of one scenario (the study is
 :mod:`wmr_mj.checks.control_rate_study`: the linear ZOH limit of the gains and closed-loop runs on
-both engines at several control periods and physics steps); ``wmr-mj control-rate --doc``
-regenerates ``docs/control-rate.md`` (:mod:`wmr_mj.checks.control_rate_doc`) and ``--check`` checks
-it. ``python -m wmr_mj.checks.control_rate`` is the same command.
+both engines at several control periods and physics steps; ``docs/control-rate.md`` holds it for the
+paper's scenarios). ``python -m wmr_mj.checks.control_rate`` is the same command.
 """
 
 from __future__ import annotations
@@ -12,7 +11,7 @@ from __future__ import annotations
 import json
 import sys
 
-from wmr_mj.checks.command import add_doc_arguments, number_list, positive_number, standalone_main
+from wmr_mj.checks.command import number_list, positive_number, standalone_main
 from wmr_mj.checks.control_rate_study import (STABLE_WHEEL_ERROR_RAD, TABLE_HEADER, format_row, linear_limit_s,
                                               run_at, study, zoh_spectral_radius)
 from wmr_mj.errors import ConfigError
@@ -32,17 +31,12 @@ def add_arguments(p) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", default=[],
                    help="override a scenario key (TOML value); repeatable")
-    add_doc_arguments(p, "docs/control-rate.md")
 
 
 def cmd_control_rate(args) -> int:
     """Entry point of ``wmr-mj control-rate``."""
     from wmr_mj.output import ProgressBar, jsonable, progress_enabled
 
-    if args.doc is not None or args.check:
-        from wmr_mj.checks.control_rate_doc import cmd_document
-
-        return cmd_document(args)
     from wmr_mj.scenario.overrides import scenario_from_args
 
     periods = [x * 1e-3 for x in number_list("--periods-ms", args.periods_ms, 0.0, 1000.0)]

@@ -12,7 +12,7 @@ zero-order hold, so the loop has a sampling limit. Three views of it:
 
 A run counts as stable when it completes and its wheel-angle error stays below
 ``STABLE_WHEEL_ERROR_RAD``. The command is :mod:`wmr_mj.checks.control_rate`, the document
-:mod:`wmr_mj.checks.control_rate_doc`.
+``docs/build/control_rate.py`` (``python -m docs.build control-rate``).
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ Two views, as in :mod:`wmr_mj.checks.control_rate`:
   ``STABLE_WHEEL_ERROR_RAD``.
 
 ``python -m wmr_mj.checks.stress_limits SCENARIO`` prints both tables; ``docs/stress.md`` holds them for
-the paper's circle and ellipse (``python -m wmr_mj.checks.stress_report``).
+the paper's circle and ellipse (:func:`wmr_mj.checks.stress_report.stress_study`).
 """
 
 from __future__ import annotations
@@ -28,7 +28,8 @@ from wmr_mj.checks.control_rate import STABLE_WHEEL_ERROR_RAD
 from wmr_mj.model.plant_model import PlantModel
 
 __all__ = ["linear_error_model", "sampled_models", "loop_spectral_radius", "linear_limit", "run_with", "inductance_rows",
-           "delay_rows", "TIME_CONSTANTS_MS", "DELAYS_STEPS"]
+           "inductance_limit", "inductance_row", "delay_rows", "delay_limits", "delay_row", "TIME_CONSTANTS_MS",
+           "DELAYS_STEPS", "SUBSTEPS"]
 
 #: Electrical time constants L/R of the sweep [ms] (0.21 ms: the paper's motor with the assumed 1 mH).
 TIME_CONSTANTS_MS = (0.0, 0.21, 1.0, 5.0, 10.0, 20.0, 30.0, 35.0, 40.0, 50.0)
@@ -179,57 +180,81 @@ def _nominal(scenario):
 POINT_STRIDE = 5
 
 
-def inductance_rows(scenario, taus_ms=TIME_CONSTANTS_MS, duration_s: float = 10.0) -> tuple[float, list[dict]]:
-    """The linear L/R limit [s] and one row per time constant L/R [ms] (both engines)."""
+def _inductance_setting(scenario):
     sc = _fine(scenario)
     q2dot, K = _nominal(scenario)
-    q2dot = q2dot[::POINT_STRIDE]
     plant = sc.plant_params
     R = float(np.mean(plant.R_a_ohm))
     tc = sc.simulation["control_period_s"]
 
     def rho(tau_s):
-        A, B = linear_error_model(plant, q2dot, tau_s * R)
+        A, B = linear_error_model(plant, q2dot[::POINT_STRIDE], tau_s * R)
         return float(np.max(loop_spectral_radius(sampled_models(A, B, tc / 4), K, 4)))
 
-    limit = linear_limit(lambda t: rho(t) < 1.0, 1e-6, 0.05, 1e-6)
-    rows = []
-    for tau in taus_ms:
-        motor = {"model": "dcmotor", "inductance_h": tau * 1e-3 * R}
-        row = {"tau_ms": tau, "linear_rho": rho(tau * 1e-3)}
-        row["analytic"] = run_with(sc, "analytic", duration_s, motor=motor)
-        row["mujoco"] = run_with(_fine(scenario, SUBSTEPS["mujoco_inductance"]), "mujoco", duration_s, motor=motor)
-        rows.append(row)
-    return limit, rows
+    return sc, R, rho
 
 
-def delay_rows(scenario, steps=DELAYS_STEPS, duration_s: float = 10.0) -> tuple[dict, list[dict]]:
-    """Linear delay limits [s] (sensing, actuation) and one row per delay (both engines, both kinds)."""
+def inductance_limit(scenario) -> float:
+    """The linear limit of the electrical time constant L/R [s] at the scenario's control period."""
+    _, _, rho = _inductance_setting(scenario)
+    return linear_limit(lambda t: rho(t) < 1.0, 1e-6, 0.05, 1e-6)
+
+
+def inductance_row(scenario, tau_ms: float, duration_s: float = 10.0) -> dict:
+    """The linear spectral radius and a run on both engines at the time constant L/R ``tau_ms`` [ms]."""
+    sc, R, rho = _inductance_setting(scenario)
+    motor = {"model": "dcmotor", "inductance_h": tau_ms * 1e-3 * R}
+    row = {"tau_ms": tau_ms, "linear_rho": rho(tau_ms * 1e-3)}
+    row["analytic"] = run_with(sc, "analytic", duration_s, motor=motor)
+    row["mujoco"] = run_with(_fine(scenario, SUBSTEPS["mujoco_inductance"]), "mujoco", duration_s, motor=motor)
+    return row
+
+
+def inductance_rows(scenario, taus_ms=TIME_CONSTANTS_MS, duration_s: float = 10.0) -> tuple[float, list[dict]]:
+    """The linear L/R limit [s] and one row per time constant L/R [ms] (both engines)."""
+    return inductance_limit(scenario), [inductance_row(scenario, tau, duration_s) for tau in taus_ms]
+
+
+def _delay_setting(scenario):
     sc = _fine(scenario)
     q2dot, K = _nominal(scenario)
     A, B = linear_error_model(sc.plant_params, q2dot[::POINT_STRIDE])
-    tc = sc.simulation["control_period_s"]
-    h = tc / 4
+    h = sc.simulation["control_period_s"] / 4
     sampled = sampled_models(A, B, h)
 
     def rho(kind, j):
         return float(np.max(loop_spectral_radius(sampled, K, 4, **{f"{kind}_steps": j})))
 
+    return sc, h, rho
+
+
+def delay_limits(scenario) -> dict:
+    """The linear limits of the sensing and the actuation delay [s], in whole physics steps of ``T_c / 4``."""
+    _, h, rho = _delay_setting(scenario)
     limits = {}
     for kind in ("sensing", "actuation"):
         j = 0
         while j < 80 and rho(kind, j + 1) < 1.0:
             j += 1
         limits[kind] = j * h
-    rows = []
-    for j in steps:
-        row = {"steps": j, "delay_ms": j * h * 1e3}
-        for kind in ("sensing", "actuation"):
-            row[f"{kind}_rho"] = rho(kind, j)
-            for eng in ("analytic", "mujoco"):
-                row[f"{kind}_{eng}"] = run_with(sc, eng, duration_s, simulation={f"{kind}_delay_s": j * h})
-        rows.append(row)
-    return limits, rows
+    return limits
+
+
+def delay_row(scenario, steps: int, duration_s: float = 10.0) -> dict:
+    """Linear spectral radii and runs on both engines with a sensing, then an actuation delay of ``steps``
+    physics steps of ``T_c / 4``."""
+    sc, h, rho = _delay_setting(scenario)
+    row = {"steps": steps, "delay_ms": steps * h * 1e3}
+    for kind in ("sensing", "actuation"):
+        row[f"{kind}_rho"] = rho(kind, steps)
+        for eng in ("analytic", "mujoco"):
+            row[f"{kind}_{eng}"] = run_with(sc, eng, duration_s, simulation={f"{kind}_delay_s": steps * h})
+    return row
+
+
+def delay_rows(scenario, steps=DELAYS_STEPS, duration_s: float = 10.0) -> tuple[dict, list[dict]]:
+    """Linear delay limits [s] (sensing, actuation) and one row per delay (both engines, both kinds)."""
+    return delay_limits(scenario), [delay_row(scenario, j, duration_s) for j in steps]
 
 
 def _verdict(r: dict) -> str:

@@ -1,26 +1,27 @@
-"""``wmr-mj stress``: generate ``docs/stress.md``, what each plant stressor of issue 9 does to the paper's controller.
+"""``wmr-mj stress``: what each plant stressor does to the paper's controller (``docs/stress.md``).
 
 For every stress scenario of :data:`STRESS` (shipped in ``scenarios/``) and its nominal scenario, full
 runs on both engines (MuJoCo only where the reduced model cannot express the stressor), and for the
-paper's circle and ellipse the inductance and delay limits (:mod:`wmr_mj.checks.stress_limits`). Every
-number and every verdict is computed here from the runs, never typed: the finding sentences follow
-rules on the numbers beside them (:func:`finding`). ``--check`` regenerates the report in memory and
-exits 1 when ``docs/stress.md`` differs (the runs are deterministic; no wall times are in the report).
+paper's circle and ellipse the inductance and delay limits (:mod:`wmr_mj.checks.stress_limits`), as one
+:class:`StressStudy`; the verdicts on its numbers are :mod:`wmr_mj.checks.stress_verdicts`. The runs are
+deterministic and independent, so :func:`stress_study` spreads them over worker processes
+(:mod:`wmr_mj.checks.parallel`) with the same numbers. ``docs/stress.md`` renders the study
+(``python -m docs.build stress`` in a clone).
 """
 
 from __future__ import annotations
 
 import sys
 import warnings
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
-from wmr_mj.checks.stress_report_text import BROKEN_DIST_M, finding, render
+from wmr_mj.checks.parallel import Task, run_tasks
 from wmr_mj.errors import ConfigError
 
-__all__ = ["STRESS", "NOMINAL", "stress_row", "open_loop_agreement", "finding", "generate", "cmd_stress",
-           "BROKEN_DIST_M"]
+__all__ = ["STRESS", "NOMINAL", "StressStudy", "stress_row", "open_loop_agreement", "stress_study", "limit_tasks", "cmd_stress",
+           "add_arguments"]
 
 #: Stress runs, in the order of the report: (label, shipped scenario, overrides, nominal scenario). The
 #: nominal run is the nominal scenario with the stress run's timing (control period, physics step).
@@ -170,68 +171,153 @@ def _ice_slip(sc, ts) -> dict | None:
             "fraction_on": float(on.mean()), "t_first_on_s": float(ts.t[np.argmax(on)]) if on.any() else None}
 
 
-def generate(progress=None, duration_s: float | None = None, limits: bool = True) -> str:
-    """The Markdown text of ``docs/stress.md`` (see the module docstring)."""
+@dataclass
+class StressStudy:
+    """Every number of the stress study (:func:`stress_study`).
+
+    Attributes
+    ----------
+    rows : list of dict
+        One :func:`stress_row` per entry of :data:`STRESS`, in its order, each with ``nominal_key`` (the key
+        of its nominal run in ``nominal``) and, for an entry without overrides, ``open_loop``
+        (:func:`open_loop_agreement`).
+    nominal : dict
+        ``(nominal scenario, control period [s], physics step [s])`` -> the nominal scenario's
+        :func:`stress_row` at that timing.
+    agree : list of dict
+        The nominal rows at the paper's timing (0.5 ms, 0.5 ms), each with its ``open_loop`` agreement.
+    limits : dict
+        Scenario of :data:`NOMINAL` -> ``{"inductance": (L/R limit [s], rows), "delay": (limits [s], rows)}``
+        (:mod:`wmr_mj.checks.stress_limits`); empty without limits.
+    mujoco_version : str
+    """
+
+    rows: list
+    nominal: dict
+    agree: list
+    limits: dict
+    mujoco_version: str
+
+
+#: The nominal timing whose rows are compared open loop with the reduced model.
+AGREE_KEY = ("paper_circle", 0.0005, 0.0005)
+
+
+def _nominal_row(nom: str, timing: dict, duration_s: float | None) -> dict:
+    return stress_row(nom, {"simulation": timing}, duration_s,
+                      f"{nom} (T_c {timing['control_period_s'] * 1e3:g} ms, step {timing['physics_timestep_s'] * 1e3:g} ms)")
+
+
+def _limit(kind: str, name: str, *args):
+    """One part of the limits of the packaged scenario ``name`` (``kind``: a function of
+    :mod:`wmr_mj.checks.stress_limits`); a scenario is sent to a worker by its name."""
+    from wmr_mj.checks import stress_limits
+    from wmr_mj.scenario.loading import load_scenario
+
+    return getattr(stress_limits, kind)(load_scenario(name), *args)
+
+
+def limit_tasks(names, duration_s: float = 10.0) -> list:
+    """The tasks of the inductance and delay limits of the packaged scenarios ``names``, in the order
+    :func:`stress_study` reads their results: per scenario the L/R limit, a row per time constant, the
+    delay limits, a row per delay (:mod:`wmr_mj.checks.stress_limits`; runs of ``duration_s``)."""
+    from wmr_mj.checks.stress_limits import DELAYS_STEPS, TIME_CONSTANTS_MS
+
+    tasks = []
+    for name in names:
+        tasks.append(Task(_limit, ("inductance_limit", name), cost=2, label=f"inductance limit: {name}"))
+        tasks += [Task(_limit, ("inductance_row", name, tau, duration_s), cost=6, label=f"inductance {tau:g} ms: {name}")
+                  for tau in TIME_CONSTANTS_MS]
+        tasks.append(Task(_limit, ("delay_limits", name), cost=1, label=f"delay limit: {name}"))
+        tasks += [Task(_limit, ("delay_row", name, j, duration_s), cost=4, label=f"delay {j} steps: {name}")
+                  for j in DELAYS_STEPS]
+    return tasks
+
+
+def stress_study(progress=None, duration_s: float | None = None, limits: bool = True,
+                 workers: int | None = 0) -> StressStudy:
+    """Every run of the study (module docstring), on ``workers`` processes (:func:`wmr_mj.checks.parallel.run_tasks`;
+    the numbers do not depend on it). ``duration_s`` shortens the stress runs (for tests)."""
     import mujoco
 
     from wmr_mj.scenario.loading import load_scenario
 
-    say = progress or (lambda msg: None)
-    nominal, rows = {}, []
+    nominal_timing = {}
+    keys = []
     for label, name, over, nom in STRESS:
-        say(f"runs: {label}")
-        row = stress_row(name, over, duration_s, label)
-        key = (nom, row["timing"]["control_period_s"], row["timing"]["physics_timestep_s"])
-        if key not in nominal:
-            say(f"runs: {nom} at the same timing")
-            timing = {k: v for k, v in row["timing"].items() if k != "duration_s"}
-            nominal[key] = stress_row(nom, {"simulation": timing}, duration_s,
-                                      f"{nom} (T_c {timing['control_period_s'] * 1e3:g} ms, "
-                                      f"step {timing['physics_timestep_s'] * 1e3:g} ms)")
+        sc = load_scenario(name)
+        if over:
+            sc = sc.with_overrides(**over)
+        timing = _timing(sc)
+        key = (nom, timing["control_period_s"], timing["physics_timestep_s"])
+        nominal_timing.setdefault(key, {k: v for k, v in timing.items() if k != "duration_s"})
+        keys.append(key)
+    tasks = [Task(stress_row, (name, over, duration_s, label), cost=10, label=f"runs: {label}")
+             for label, name, over, nom in STRESS]
+    tasks += [Task(_nominal_row, (key[0], timing, duration_s), cost=10, label=f"runs: {key[0]} at the same timing")
+              for key, timing in nominal_timing.items()]
+    tasks += [Task(open_loop_agreement, (name,), cost=3, label=f"open loop: {label}")
+              for label, name, over, nom in STRESS if not over]
+    agree_keys = [k for k in nominal_timing if k == AGREE_KEY]
+    tasks += [Task(open_loop_agreement, ("paper_circle",), cost=3, label="open loop: paper_circle") for _ in agree_keys]
+    if limits:
+        tasks += limit_tasks(NOMINAL)
+    res = iter(run_tasks(tasks, workers, progress))
+    rows = [next(res) for _ in STRESS]
+    nominal = {key: next(res) for key in nominal_timing}
+    for row, key, (label, name, over, nom) in zip(rows, keys, STRESS):
         row["nominal_key"] = key
+    for row, (label, name, over, nom) in zip(rows, STRESS):
         if not over:
-            say(f"open loop: {label}")
-            row["open_loop"] = open_loop_agreement(name)
-        rows.append(row)
-    agree = [r for k, r in nominal.items() if k == ("paper_circle", 0.0005, 0.0005)]
+            row["open_loop"] = next(res)
+    agree = [nominal[k] for k in agree_keys]
     for r in agree:
-        r["open_loop"] = open_loop_agreement("paper_circle")
+        r["open_loop"] = next(res)
     lim = {}
     if limits:
-        from wmr_mj.checks.stress_limits import delay_rows, inductance_rows
+        from wmr_mj.checks.stress_limits import DELAYS_STEPS, TIME_CONSTANTS_MS
 
         for name in NOMINAL:
-            say(f"inductance limit: {name}")
-            lim[name] = {"inductance": inductance_rows(load_scenario(name))}
-            say(f"delay limit: {name}")
-            lim[name]["delay"] = delay_rows(load_scenario(name))
-    return render(rows, nominal, agree, lim, mujoco.__version__)
+            ind_limit = next(res)
+            ind_rows = [next(res) for _ in TIME_CONSTANTS_MS]
+            del_limits = next(res)
+            del_rows = [next(res) for _ in DELAYS_STEPS]
+            lim[name] = {"inductance": (ind_limit, ind_rows), "delay": (del_limits, del_rows)}
+    return StressStudy(rows, nominal, agree, lim, mujoco.__version__)
+
+
+def add_arguments(p) -> None:
+    """Arguments of ``wmr-mj stress``."""
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes for the runs (default: one per core; 0: in this process)")
+    p.add_argument("--no-limits", action="store_true", help="skip the inductance and delay limits")
+    p.add_argument("--json", action="store_true", help="print one JSON object (every number of the study)")
 
 
 def cmd_stress(args) -> int:
-    """``wmr-mj stress [--out docs/stress.md] [--force] [--check]``: writes (or checks) the document and
-    README.md's copy of its summary."""
-    from wmr_mj.checks.docgen import EXIT_CHECK_FAILED, ensure_writable, update_copies, update_document
-    from wmr_mj.checks.stress_report_text import COMMAND
+    """``wmr-mj stress``: the stress study on both engines; a line per run (``--json``: every number)."""
+    import json
 
-    out = Path(args.out)
-    progress = None if getattr(args, "json", False) else (lambda m: print(m, file=sys.stderr, flush=True))
-    if args.check:
-        if not out.is_file():
-            raise ConfigError(f"--check: {out} is not a file")
-    elif out.exists() and not args.force:
-        raise ConfigError(f"--out: {out} exists; pass --force to regenerate it")
-    else:
-        ensure_writable(out)
-    text = generate(progress)
-    docs = [update_document(out, text, check=args.check), *update_copies(text, out, COMMAND, check=args.check)]
-    stale = [d for d in docs if not d.up_to_date] if args.check else []
-    for d in docs:
-        print(f"{d.path}: " + ("up to date" if args.check and d.up_to_date else "differs from a fresh run" if args.check
-                               else "written"), file=sys.stderr if d in stale else sys.stdout)
-        if d in stale and d.diff:
-            print(d.diff, file=sys.stderr)
-    if stale:
-        print(f"wmr-mj: regenerate with '{COMMAND}'", file=sys.stderr)
-        return EXIT_CHECK_FAILED
+    from wmr_mj.output import jsonable
+
+    if args.workers is not None and args.workers < 0:
+        raise ConfigError(f"--workers: 0 (in this process) or a number of worker processes, got {args.workers}")
+    progress = None if args.json else (lambda m: print(m, file=sys.stderr, flush=True))
+    st = stress_study(progress, limits=not args.no_limits, workers=args.workers)
+    if args.json:
+        nominal = [{"scenario": k[0], "control_period_s": k[1], "physics_timestep_s": k[2], **v}
+                   for k, v in st.nominal.items()]
+        print(json.dumps(jsonable({"rows": [{k: v for k, v in r.items() if k != "nominal_key"} for r in st.rows],
+                                   "nominal": nominal, "limits": st.limits, "mujoco_version": st.mujoco_version}),
+                         indent=2))
+        return 0
+    print(f"{'run':34s} {'engine':9s} {'completed':>9s} {'max COM error [m]':>18s} {'max wheel error [rad]':>22s}")
+    for row in [*st.nominal.values(), *st.rows]:
+        for eng in ("analytic", "mujoco"):
+            r = row[eng]
+            if "refused" in r:
+                print(f"{row['label']:34s} {eng:9s} {'refused':>9s}")
+                continue
+            print(f"{row['label']:34s} {eng:9s} {str(r['completed']):>9s} {r['max_dist_m']:18.4g} "
+                  f"{r['max_wheel_error_rad']:22.3g}")
     return 0

@@ -1,26 +1,24 @@
-"""``wmr-mj report``: generate ``docs/validation.md`` (tables, verdicts, figures) from fresh runs.
+"""``wmr-mj report``: the validation of the paper's scenarios from fresh runs (numbers, verdicts, figures).
 
-Nothing in the report is typed by hand: :func:`collect` runs every check on the packaged paper
-scenarios, on both engines, and returns the numbers; :mod:`wmr_mj.checks.validation_render` turns
-them into Markdown and :mod:`wmr_mj.checks.validation_claims` computes each verdict from the numbers
-beside it. ``wmr-mj report --check`` recomputes and compares with the committed text (and the
-summary that ``README.md`` copies) instead of writing.
+Nothing is typed by hand: :func:`collect` runs every check on the packaged paper scenarios, on both
+engines, and returns the numbers; :mod:`wmr_mj.checks.validation_claims` computes each verdict from
+them. ``docs/validation.md`` is these numbers rendered (``python -m docs.build validation`` in a clone).
 """
 
 from __future__ import annotations
 
 import json
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["collect", "generate_report", "cmd_report", "LONG_RUN_S", "SCENARIOS", "add_arguments", "rounded",
-           "data_path"]
+__all__ = ["collect", "validate", "Validation", "write_figures", "cmd_report", "LONG_RUN_S", "SCENARIOS",
+           "add_arguments", "rounded", "DATA_DIGITS"]
 
 LONG_RUN_S = 200.0
 SCENARIOS = ("paper_circle", "paper_ellipse")
-DEFAULT_OUT = "docs/validation.md"
 #: Significant digits of the numbers the report is rendered from (and of ``validation.json``).
 DATA_DIGITS = 8
 
@@ -107,44 +105,50 @@ def collect(keep_series: bool = False, progress=None) -> dict:
     return data
 
 
-def generate_report(out_path: Path, figures_dir: Path | None = None, progress=None, check: bool = False) -> dict:
-    """Collect, render and write (or ``check``) the report and the README's copy of its summary.
+@dataclass
+class Validation:
+    """The numbers of the validation of the paper's scenarios (:func:`validate`).
 
-    Returns ``{"documents": [DocResult, ...], "figures": [...], "data": data}``.
+    Attributes
+    ----------
+    data : dict
+        Every number (JSON-able), each float rounded to :data:`DATA_DIGITS` significant digits: the
+        renderer of ``docs/validation.md`` reads these alone.
+    series : dict or None
+        The compare results with their series, for the figures (``validate(keep_series=True)``).
     """
-    from wmr_mj.checks.docgen import update_copies, update_document
-    from wmr_mj.checks.validation_render import COMMAND_NAME, render_report
 
-    data = collect(keep_series=figures_dir is not None and not check, progress=progress)
-    results = data.pop("_results", None)
-    data = rounded(data)
+    data: dict
+    series: dict | None = None
+
+    def claims(self) -> list[dict]:
+        """The paper's claims with their computed verdicts (:func:`wmr_mj.checks.validation_claims.claims`)."""
+        from wmr_mj.checks.validation_claims import claims
+
+        return claims(self.data)
+
+
+def validate(keep_series: bool = False, progress=None) -> Validation:
+    """:func:`collect`, rounded: the numbers the report is made of."""
+    data = collect(keep_series=keep_series, progress=progress)
+    series = data.pop("_results", None)
+    return Validation(rounded(data), series)
+
+
+def write_figures(series: dict, figures_dir: Path) -> list[str]:
+    """The PNG figures of every scenario of ``series`` (:attr:`Validation.series`) in ``figures_dir/NAME/``."""
+    from wmr_mj.checks.compare import write_figures as write_compare_figures
+    from wmr_mj.recording.figures import write_tracking_figures
+
     figs = []
-    if results is not None:
-        from wmr_mj.checks.compare import write_figures
-        from wmr_mj.recording.figures import write_tracking_figures
-
-        figures_dir.mkdir(parents=True, exist_ok=True)
-        for n, r in results.items():
-            d = figures_dir / n
-            d.mkdir(exist_ok=True)
-            figs.extend(write_figures(r, d))
-            # the paper's kind of figures (XY path, errors over time, voltages) of the 50 s run, both engines
-            figs.extend(str(f) for f in write_tracking_figures(r["_series"]["closed_loop"], d, n))
-    fig_names = _figure_links(out_path, figures_dir) if figures_dir is not None else []
-    text = render_report(data, out_path, figures_dir, fig_names)
-    docs = [update_document(out_path, text, check=check),
-            *update_copies(text, out_path, COMMAND_NAME, check=check)]
-    if not check:
-        from wmr_mj.output import write_json_atomic
-
-        write_json_atomic(data_path(out_path), data)
-    return {"documents": docs, "figures": figs, "data": data}
-
-
-def data_path(out_path: Path) -> Path:
-    """The numbers behind the report, beside it (``docs/validation.json``): the report is a pure function
-    of them, which ``tests/test_validation_report.py`` checks without rerunning."""
-    return Path(out_path).with_suffix(".json")
+    figures_dir.mkdir(parents=True, exist_ok=True)
+    for n, r in series.items():
+        d = figures_dir / n
+        d.mkdir(exist_ok=True)
+        figs.extend(write_compare_figures(r, d))
+        # the paper's kind of figures (XY path, errors over time, voltages) of the 50 s run, both engines
+        figs.extend(str(f) for f in write_tracking_figures(r["_series"]["closed_loop"], d, n))
+    return figs
 
 
 def rounded(x, digits: int = DATA_DIGITS):
@@ -161,26 +165,10 @@ def rounded(x, digits: int = DATA_DIGITS):
     return x
 
 
-def _figure_links(out_path: Path, figures_dir: Path) -> list[tuple[str, str]]:
-    """(label, link relative to the report) of every figure ``--figures`` writes."""
-    import os
-
-    from wmr_mj.checks.compare import FIGURE_NAMES
-    from wmr_mj.recording.figures import FIGURE_NAMES as TRACKING_FIGURE_NAMES
-
-    base = Path(os.path.relpath(Path(figures_dir).resolve(), Path(out_path).resolve().parent))
-    return [(f"{n}: {Path(f).stem}", (base / n / f).as_posix()) for n in SCENARIOS
-            for f in (*TRACKING_FIGURE_NAMES, *FIGURE_NAMES)]
-
-
 def add_arguments(p) -> None:
     """Arguments of ``wmr-mj report``."""
-    p.add_argument("--out", metavar="FILE", default=DEFAULT_OUT, help=f"the report (default {DEFAULT_OUT})")
     p.add_argument("--figures", metavar="DIR", help="also write PNG figures here (needs matplotlib)")
-    p.add_argument("--force", action="store_true", help="overwrite an existing report")
-    p.add_argument("--check", action="store_true",
-                   help="write nothing; exit 1 with a diff summary if --out (or README.md's copy) differs")
-    p.add_argument("--json", action="store_true", help="print one JSON object (the numbers, verdicts, files)")
+    p.add_argument("--json", action="store_true", help="print one JSON object (the numbers, verdicts, figures)")
 
 
 def _check_figures_dir(figs: Path) -> None:
@@ -202,35 +190,23 @@ def _check_figures_dir(figs: Path) -> None:
 
 
 def cmd_report(args) -> int:
-    """Entry point of ``wmr-mj report``: every input is checked before the long work starts."""
-    from wmr_mj.checks.docgen import EXIT_CHECK_FAILED, ensure_writable
-    from wmr_mj.checks.validation_claims import claims
-    from wmr_mj.errors import ConfigError
+    """Entry point of ``wmr-mj report``: the verdicts on the paper's claims from fresh runs (``--json``: with
+    every number); ``--figures DIR`` is checked before the long work starts."""
     from wmr_mj.output import jsonable
 
-    out = Path(args.out)
     figs = Path(args.figures) if args.figures else None
-    if args.check:
-        if not out.is_file():
-            raise ConfigError(f"--out: {out} does not exist (nothing to check)")
-    else:
-        if out.exists() and not out.is_dir() and not args.force:
-            raise ConfigError(f"--out: {out} exists; pass --force to regenerate it")
-        ensure_writable(out, "--out")
-        ensure_writable(data_path(out), "--out")
-        if figs is not None:
-            _check_figures_dir(figs)
+    if figs is not None:
+        _check_figures_dir(figs)
     quiet = args.json or not sys.stderr.isatty()
-    res = generate_report(out, None if args.check else figs, check=args.check,
-                          progress=None if quiet else (lambda m: print(f"report: {m} ...", file=sys.stderr)))
-    ok = all(d.up_to_date for d in res["documents"])
+    res = validate(keep_series=figs is not None,
+                   progress=None if quiet else (lambda m: print(f"report: {m} ...", file=sys.stderr)))
+    figures = write_figures(res.series, figs) if figs is not None else []
+    claims = res.claims()
     if args.json:
-        print(json.dumps(jsonable({"report": str(out), "check": bool(args.check), "up_to_date": ok,
-                                   "documents": [d.as_dict() for d in res["documents"]], "figures": res["figures"],
-                                   "claims": claims(res["data"]), "data": res["data"]}), indent=2))
-    else:
-        for d in res["documents"]:
-            print(d.summary(), file=sys.stdout if d.up_to_date else sys.stderr)
-        for f in res["figures"]:
-            print(f"wrote {f}")
-    return 0 if ok else EXIT_CHECK_FAILED
+        print(json.dumps(jsonable({"claims": claims, "figures": figures, "data": res.data}), indent=2))
+        return 0
+    for c in claims:
+        print(f"{c['claim']}\n  {c['verdict']}: {c['evidence']}")
+    for f in figures:
+        print(f"wrote {f}")
+    return 0

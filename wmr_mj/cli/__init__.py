@@ -14,12 +14,12 @@ import json
 import signal
 import sys
 import threading
-import warnings
 from contextlib import contextmanager
 
 import numpy as np
 
-from wmr_mj.errors import ConfigError, WmrWarning
+from wmr_mj.cli.common import CLI_KEYS as _CLI_KEYS, scenario_of_args as _load, warnings_shown as _warnings_shown
+from wmr_mj.errors import ConfigError
 
 __all__ = ["main"]
 
@@ -39,39 +39,9 @@ def _fmt_matrix(M, width=11, prec=4) -> list[str]:
     return ["[" + " ".join(f"{v:{width}.{prec}f}" for v in row) + " ]" for row in M]
 
 
-def _load(args):
-    """The scenario named on the command line with its ``--set`` overrides applied."""
-    from wmr_mj.scenario.overrides import scenario_from_args
-
-    return scenario_from_args(args)
-
-
 def _add_set(p) -> None:
     p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", default=[],
                    help="override a scenario key (TOML value), e.g. --set design.gamma=computed; repeatable")
-
-
-#: API argument -> the command line's name for it (in error messages).
-_CLI_KEYS = {"log_rate_hz": "--log-rate-hz", "engine": "--engine", "out": "--out", "record": "--no-mcap/--no-rrd"}
-
-
-@contextmanager
-def _warnings_shown(as_json: bool):
-    """Warnings issued inside the block, as a list of messages; printed one line each on stderr as they come
-    (``warning: ...``) unless ``as_json`` (then the command puts them in its JSON object)."""
-    caught: list[str] = []
-    with warnings.catch_warnings():
-        warnings.simplefilter("always", WmrWarning)
-
-        def show(message, category, filename, lineno, file=None, line=None):
-            msg = str(message)
-            if msg not in caught:
-                caught.append(msg)
-                if not as_json:
-                    print(f"warning: {msg}", file=sys.stderr)
-
-        warnings.showwarning = show
-        yield caught
 
 
 @contextmanager
@@ -276,7 +246,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     from wmr_mj.checks import bench, contact_study, control_rate, validation_report  # light: their work is lazy
 
-    p = sub.add_parser("report", help="generate docs/validation.md from fresh runs of the paper scenarios")
+    p = sub.add_parser("report", help="the verdicts on the paper's claims from fresh runs of its scenarios")
     validation_report.add_arguments(p)
     p.set_defaults(func=validation_report.cmd_report)
 
@@ -294,24 +264,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="no messages (the schema is JSON anyway)")
     p.set_defaults(func=cmd_schema)
 
-    p = sub.add_parser("stress", help="generate docs/stress.md: the paper's controller on stressed plants (issue 9)")
-    p.add_argument("--out", metavar="FILE", default="docs/stress.md")
-    p.add_argument("--force", action="store_true", help="overwrite an existing report")
-    p.add_argument("--check", action="store_true", help="exit 1 when FILE differs from a fresh run")
-    p.add_argument("--json", action="store_true", help="no progress messages")
+    p = sub.add_parser("stress", help="the paper's controller on the shipped stressed plants, both engines")
+    from wmr_mj.checks import stress_report  # light: its work is lazy
+
+    stress_report.add_arguments(p)
     p.set_defaults(func=cmd_stress)
 
     p = sub.add_parser("bench", help="closed-loop MuJoCo steps/s against bare mujoco.rollout stepping")
     bench.add_arguments(p)
     p.set_defaults(func=bench.cmd_bench)
 
-    p = sub.add_parser("control-rate", help="slowest stable control rate of a scenario's gains; regenerates "
-                       "docs/control-rate.md with --doc")
+    p = sub.add_parser("control-rate", help="slowest stable control rate of a scenario's gains")
     control_rate.add_arguments(p)
     p.set_defaults(func=control_rate.cmd_control_rate)
 
-    p = sub.add_parser("contact-study", help="MuJoCo contact settings against rolling; regenerates the tables of "
-                       "mjcf/README.md with --doc")
+    p = sub.add_parser("contact-study", help="MuJoCo contact settings against rolling")
     contact_study.add_arguments(p)
     p.set_defaults(func=contact_study.cmd_contact_study)
     from wmr_mj.campaign.commands import add_parsers

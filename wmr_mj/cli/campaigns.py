@@ -64,48 +64,34 @@ def cmd_sweep(args) -> int:
 
 # ------------------------------------------------------------------ league
 def _league_scenarios(args) -> list:
-    from wmr_mj.league.doc import DOC_SCENARIOS
     from wmr_mj.scenario import apply_overrides, load_scenario
 
-    if args.doc and not args.scenarios:
-        return [(apply_overrides(load_scenario(n), args.set), list(e)) for n, e in DOC_SCENARIOS]
     if not args.scenarios:
-        raise ConfigError("SCENARIO: give at least one scenario (or --doc FILE)")
+        raise ConfigError("SCENARIO: give at least one scenario")
     return [apply_overrides(load_scenario(s), args.set) for s in args.scenarios]
 
 
 def cmd_league(args) -> int:
-    """The ``wmr-mj league`` command (``--doc FILE`` writes or, with ``--check``, checks docs/league.md)."""
+    """The ``wmr-mj league`` command."""
     from wmr_mj.api.leagues import league
     from wmr_mj.api.runs import Interrupted
     from wmr_mj.output import OutputFolder, default_run_dir, progress_enabled
 
-    if args.check and not args.doc:
-        raise ConfigError("--check: only with --doc FILE")
     kinds = None if args.controllers is None else [k.strip() for k in args.controllers.split(",") if k.strip()]
     scenarios = _league_scenarios(args)
-    if args.doc and not args.check and Path(args.doc).exists() and not args.force:
-        raise ConfigError(f"--doc: {args.doc} exists; pass --force to replace it")
-    out = None
-    if not args.check:
-        if_exists = "new" if not args.out else ("replace" if args.force else "error")
-        out = OutputFolder(args.out or default_run_dir("league", args.engine), if_exists, key="--out")
+    if_exists = "new" if not args.out else ("replace" if args.force else "error")
+    out = OutputFolder(args.out or default_run_dir("league", args.engine), if_exists, key="--out")
     interrupted = False
     try:
-        lg = league(scenarios, kinds, args.engine, out, record=not args.no_recordings and out is not None,
+        lg = league(scenarios, kinds, args.engine, out, record=not args.no_recordings,
                     progress=progress_enabled(args), workers=args.workers)
     except Interrupted as e:
         lg, interrupted = e.result, True
     except ConfigError as e:
         raise _relabelled(e, _LEAGUE_KEYS) from None
-    if args.doc and not interrupted:
-        from wmr_mj.league.doc import write_league_doc
-
-        if write_league_doc(lg.rows, Path(args.doc), check=args.check, quiet=args.json) != 0:
-            return 1
     if args.json:
         print(json.dumps(lg.to_dict(), indent=2))
-    elif not args.check:
+    else:
         for s in lg.scenarios:
             print(f"{s}\n{lg.markdown(s)}")
         if lg.out is not None:

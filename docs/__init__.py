@@ -1,0 +1,1 @@
+"""The project's documentation; :mod:`docs.build` builds its generated documents (run from a clone's root)."""

@@ -1,0 +1,42 @@
+"""What the commands of :mod:`wmr_mj.cli` share: the scenario of the command line, the command line's names of
+API arguments, and the warnings of a command (printed as they come, or collected for its JSON object)."""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from contextlib import contextmanager
+
+from wmr_mj.errors import WmrWarning
+
+__all__ = ["CLI_KEYS", "scenario_of_args", "warnings_shown"]
+
+
+def scenario_of_args(args):
+    """The scenario named on the command line with its ``--set`` overrides applied."""
+    from wmr_mj.scenario.overrides import scenario_from_args
+
+    return scenario_from_args(args)
+
+
+#: API argument -> the command line's name for it (in error messages).
+CLI_KEYS = {"log_rate_hz": "--log-rate-hz", "engine": "--engine", "out": "--out", "record": "--no-mcap/--no-rrd"}
+
+
+@contextmanager
+def warnings_shown(as_json: bool):
+    """Warnings issued inside the block, as a list of messages; printed one line each on stderr as they come
+    (``warning: ...``) unless ``as_json`` (then the command puts them in its JSON object)."""
+    caught: list[str] = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", WmrWarning)
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            msg = str(message)
+            if msg not in caught:
+                caught.append(msg)
+                if not as_json:
+                    print(f"warning: {msg}", file=sys.stderr)
+
+        warnings.showwarning = show
+        yield caught

@@ -36,7 +36,7 @@ from controllers.model_reduction import reduce_models
 
 __all__ = ["LMIUnavailable", "LMICheck", "DecayAnalysis", "import_cvxpy", "solver_name", "decay_rate_of",
            "lmi_max_eig", "continuous_check", "max_decay_rate", "common_lyapunov", "EXTRA_HINT", "DecayLMI",
-           "bisect_max"]
+           "bisect_max", "symmetric_part", "solve_problem", "status_ok"]
 
 EXTRA_HINT = "the LMI tools need the optional extra 'lmi': pip install 'wmr-mj[lmi]' (cvxpy with Clarabel)"
 #: Solvers tried in this order when none is named (open source, installed from wheels).
@@ -153,25 +153,26 @@ class DecayAnalysis:
         return self.status == CERTIFIED
 
 
-def _sym(M):
+def symmetric_part(M):
+    """``(M + M^T) / 2`` over the last two axes."""
     return 0.5 * (M + np.swapaxes(M, -1, -2))
 
 
 def decay_rate_of(P, Acl) -> np.ndarray:
     """Per model, the largest ``alpha`` with ``A_cl^T P + P A_cl + 2 alpha P <= 0`` [1/s] (numpy only)."""
-    P = _sym(np.asarray(P, float))
+    P = symmetric_part(np.asarray(P, float))
     Acl = np.asarray(Acl, float)
     L = np.linalg.cholesky(P)
-    M = _sym(np.swapaxes(Acl, -1, -2) @ P + P @ Acl)
+    M = symmetric_part(np.swapaxes(Acl, -1, -2) @ P + P @ Acl)
     X = np.linalg.solve(L, np.swapaxes(np.linalg.solve(L, M), -1, -2))
-    return -0.5 * np.linalg.eigvalsh(_sym(X))[..., -1]
+    return -0.5 * np.linalg.eigvalsh(symmetric_part(X))[..., -1]
 
 
 def lmi_max_eig(P, Acl, alpha: float) -> np.ndarray:
     """Per model, ``lambda_max(A_cl^T P + P A_cl + 2 alpha P) / lambda_max(P)``."""
-    P = _sym(np.asarray(P, float))
+    P = symmetric_part(np.asarray(P, float))
     Acl = np.asarray(Acl, float)
-    M = _sym(np.swapaxes(Acl, -1, -2) @ P + P @ Acl + 2 * alpha * P)
+    M = symmetric_part(np.swapaxes(Acl, -1, -2) @ P + P @ Acl + 2 * alpha * P)
     return np.linalg.eigvalsh(M)[..., -1] / np.linalg.eigvalsh(P)[-1]
 
 
@@ -185,7 +186,7 @@ def continuous_check(P, Acl_check, alpha_claimed: float, rel_tol: float = 1e-6) 
                     max_eig=float(np.max(lmi_max_eig(P, Acl_check, alpha_claimed))), passed=ok, worst_model=w)
 
 
-def _solve(prob, solver: str) -> tuple[str, float]:
+def solve_problem(prob, solver: str) -> tuple[str, float]:
     """Solve; return (status string of cvxpy or "solver_error", wall time)."""
     cp = import_cvxpy()
     t = time.perf_counter()
@@ -199,7 +200,8 @@ def _solve(prob, solver: str) -> tuple[str, float]:
     return st, time.perf_counter() - t
 
 
-def _ok(status: str) -> bool:
+def status_ok(status: str) -> bool:
+    """The cvxpy status ``status`` is a solution (optimal, also when inaccurate)."""
     return status in ("optimal", "optimal_inaccurate")
 
 
@@ -252,10 +254,10 @@ class DecayLMI:
     def solve(self, alpha: float):
         """``(cvxpy status, P or None)`` at decay rate ``alpha``."""
         self.alpha.value = float(alpha)
-        st, dt = _solve(self.prob, self.solver)
+        st, dt = solve_problem(self.prob, self.solver)
         self.time_s += dt
         self.n += 1
-        return st, (None if self.P.value is None else _sym(np.asarray(self.P.value)))
+        return st, (None if self.P.value is None else symmetric_part(np.asarray(self.P.value)))
 
 
 def _normalise(P):
@@ -298,15 +300,15 @@ def max_decay_rate(Acl, Acl_check=None, solver: str | None = None, rel_tol: floa
     if upper <= 0:
         return result(INFEASIBLE, None, None, None, "a closed loop is not Hurwitz: no Lyapunov function exists")
     st, P = lmi.solve(0.0)
-    if st == "solver_error" or (not _ok(st) and not st.startswith("infeasible")):
+    if st == "solver_error" or (not status_ok(st) and not st.startswith("infeasible")):
         return result(SOLVER_FAILED, None, None, None, f"solver status {st} at alpha = 0")
-    if not _ok(st) or P is None or np.linalg.eigvalsh(P)[0] <= 0:
+    if not status_ok(st) or P is None or np.linalg.eigvalsh(P)[0] <= 0:
         return result(INFEASIBLE, None, None, None, f"no common Lyapunov matrix (solver status {st} at alpha = 0)")
     best = {"P": P, "alpha": float(np.min(decay_rate_of(P, Acl)))}
 
     def feasible(alpha):
         st_, P_ = lmi.solve(alpha)
-        if not _ok(st_) or P_ is None or np.linalg.eigvalsh(P_)[0] <= 0:
+        if not status_ok(st_) or P_ is None or np.linalg.eigvalsh(P_)[0] <= 0:
             return False, None
         a = float(np.min(decay_rate_of(P_, A_used)))
         if a < alpha * (1 - 1e-4):
@@ -345,7 +347,7 @@ def common_lyapunov(Acl, alpha: float = 0.0, solver: str | None = None, reduce: 
     st, P = lmi.solve(alpha)
     if st == "solver_error":
         return SOLVER_FAILED, None, None, lmi.time_s
-    if not _ok(st) or P is None or np.linalg.eigvalsh(P)[0] <= 0:
+    if not status_ok(st) or P is None or np.linalg.eigvalsh(P)[0] <= 0:
         return INFEASIBLE, None, None, lmi.time_s
     a = float(np.min(decay_rate_of(P, Acl)))
     if a <= 0 or a < alpha * (1 - 1e-4):

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from controllers.lmi import (CERTIFIED, CHECK_FAILED, INFEASIBLE, SOLVER_FAILED, LMICheck, _ok, _solve, _sym,
+from controllers.lmi import (CERTIFIED, CHECK_FAILED, INFEASIBLE, SOLVER_FAILED, LMICheck, status_ok, solve_problem, symmetric_part,
                              bisect_max, import_cvxpy, solver_name)
 from controllers.model_reduction import affine_dimension
 
@@ -60,20 +60,20 @@ def closed_loop_zoh(A, B, K, T: float) -> np.ndarray:
 
 def contraction_of(P, Ad) -> np.ndarray:
     """Per model ``||P^1/2 A_d P^-1/2||_2``: ``V(x_{k+1}) <= rho^2 V(x_k)`` (numpy only)."""
-    P = _sym(np.asarray(P, float))
+    P = symmetric_part(np.asarray(P, float))
     L = np.linalg.cholesky(P)
     Ad = np.asarray(Ad, float)
-    M = _sym(np.swapaxes(Ad, -1, -2) @ P @ Ad)
+    M = symmetric_part(np.swapaxes(Ad, -1, -2) @ P @ Ad)
     X = np.linalg.solve(L, np.swapaxes(np.linalg.solve(L, M), -1, -2))
-    return np.sqrt(np.maximum(np.linalg.eigvalsh(_sym(X))[..., -1], 0.0))
+    return np.sqrt(np.maximum(np.linalg.eigvalsh(symmetric_part(X))[..., -1], 0.0))
 
 
 def discrete_check(P, Ad_check, rho_claimed: float, rel_tol: float = 1e-6) -> LMICheck:
     """Independent check of a contraction claim ``rho`` at ``P`` on ``Ad_check``."""
     r = contraction_of(P, Ad_check)
     w = int(np.argmax(r))
-    P = _sym(np.asarray(P, float))
-    M = _sym(np.swapaxes(Ad_check, -1, -2) @ P @ Ad_check - rho_claimed**2 * P)
+    P = symmetric_part(np.asarray(P, float))
+    M = symmetric_part(np.swapaxes(Ad_check, -1, -2) @ P @ Ad_check - rho_claimed**2 * P)
     me = float(np.max(np.linalg.eigvalsh(M)[..., -1]) / np.linalg.eigvalsh(P)[-1])
     val = float(r[w])
     return LMICheck(kind="discrete", n_models=len(r), value=val, max_eig=me,
@@ -131,8 +131,8 @@ def _solve_working_set(Ad_work, s):
     P = cp.Variable((n, n), symmetric=True)
     cons = [P >> np.eye(n)] + [A.T @ P @ A - P << -np.eye(n) for A in Ad_work]
     prob = cp.Problem(cp.Minimize(cp.trace(P)), cons)
-    st, dt = _solve(prob, s)
-    return st, (None if P.value is None else _sym(np.asarray(P.value))), dt
+    st, dt = solve_problem(prob, s)
+    return st, (None if P.value is None else symmetric_part(np.asarray(P.value))), dt
 
 
 def sampled_certificate(A, B, K, period_s: float, A_check=None, B_check=None, solver: str | None = None,
@@ -166,7 +166,7 @@ def sampled_certificate(A, B, K, period_s: float, A_check=None, B_check=None, so
         n_solves += 1
         if st == "solver_error":
             return out(SOLVER_FAILED, t=time_s, n=n_solves, used=len(work), msg="the solver failed")
-        if not _ok(st) or P is None or np.linalg.eigvalsh(P)[0] <= 0:
+        if not status_ok(st) or P is None or np.linalg.eigvalsh(P)[0] <= 0:
             return out(INFEASIBLE, t=time_s, n=n_solves, used=len(work),
                        msg=f"no common P on {len(work)} models (solver status {st})")
         r = contraction_of(P, U)

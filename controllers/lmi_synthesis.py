@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.lmi import (CERTIFIED, CHECK_FAILED, INFEASIBLE, SOLVER_FAILED, LMICheck, _ok, _solve, _sym,
+from controllers.lmi import (CERTIFIED, CHECK_FAILED, INFEASIBLE, SOLVER_FAILED, LMICheck, status_ok, solve_problem, symmetric_part,
                              bisect_max, continuous_check, decay_rate_of, import_cvxpy, solver_name)
 from controllers.model_reduction import reduce_models
 
@@ -171,14 +171,14 @@ def min_gain(A, B, alpha_per_s: float, A_check=None, B_check=None, solver: str |
     cons = [Q >> np.eye(n), cp.bmat([[kappa * np.eye(m), Y], [Y.T, Q]]) >> 0]
     cons += _stab_constraints(cp, Q, Y, Au, Bu, alpha_per_s)
     prob = cp.Problem(cp.Minimize(kappa), cons)
-    st, dt = _solve(prob, s)
+    st, dt = solve_problem(prob, s)
     if st == "solver_error":
         return _finish("min_gain", SOLVER_FAILED, None, None, A, B, Ac, Bc, Au, Bu, how, s, dt, 1, alpha_per_s,
                        msg="the solver failed")
-    if not _ok(st) or Q.value is None:
+    if not status_ok(st) or Q.value is None:
         return _finish("min_gain", INFEASIBLE if "infeasible" in st else SOLVER_FAILED, None, None, A, B, Ac, Bc,
                        Au, Bu, how, s, dt, 1, alpha_per_s, msg=f"solver status {st}")
-    Qv = _sym(np.asarray(Q.value))
+    Qv = symmetric_part(np.asarray(Q.value))
     K = np.asarray(Y.value) @ np.linalg.inv(Qv)
     return _finish("min_gain", None, K, Qv, A, B, Ac, Bc, Au, Bu, how, s, dt, 1, alpha_per_s,
                    bound=float(np.sqrt(max(kappa.value, 0.0))))
@@ -222,12 +222,12 @@ def max_decay_peak_voltage(A, B, x0, u_max_v, A_check=None, B_check=None, solver
 
     def feasible(a):
         alpha.value = float(a)
-        st, dt = _solve(prob, s)
+        st, dt = solve_problem(prob, s)
         time_s[0] += dt
         n_solves[0] += 1
-        if not _ok(st) or Q.value is None:
+        if not status_ok(st) or Q.value is None:
             return False, st
-        Qv = _sym(np.asarray(Q.value))
+        Qv = symmetric_part(np.asarray(Q.value))
         if np.linalg.eigvalsh(Qv)[0] <= 0:
             return False, st
         K = np.asarray(Y.value) @ np.linalg.inv(Qv)

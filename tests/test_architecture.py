@@ -1,5 +1,5 @@
-"""The layout of docs/architecture.md holds: imports run one way, no import circles, no module too long, and the
-installed package never imports the document builders.
+"""The layout of docs/architecture.md holds: imports run one way, no import circles, no module too long, no
+module imports another's private names, and the installed package never imports the document builders.
 
 Every import of every module of ``wmr_mj``, ``controllers`` and ``docs`` (also the ones inside functions) is
 read from the source with :mod:`ast`, and each module is given the layer of its subpackage.
@@ -148,6 +148,32 @@ def test_the_layer_table_is_the_documented_one():
     for p in LAYERS:
         if (REPO / p.replace(".", "/")).exists() or (REPO / (p.replace(".", "/") + ".py")).exists():
             assert f"`{p}`" in doc, f"docs/architecture.md does not mention `{p}`"
+
+
+def private_imports(module: str) -> list[str]:
+    """``module.name`` of every private name (``_x``, not ``__x__``) that ``module`` imports from a module of the
+    project (``from m import _x``, also inside functions)."""
+    tree = ast.parse(MODULES[module].read_text(encoding="utf-8"))
+    out = []
+    for n in ast.walk(tree):
+        if isinstance(n, ast.ImportFrom) and not n.level and (n.module or "").split(".")[0] in ("wmr_mj", "controllers",
+                                                                                                "docs"):
+            out += [f"{n.module}.{a.name}" for a in n.names if a.name.startswith("_") and not a.name.startswith("__")]
+    return out
+
+
+def test_the_private_import_finder_finds_one(tmp_path):
+    MODULES["_probe"] = tmp_path / "probe.py"
+    MODULES["_probe"].write_text("def f():\n    from wmr_mj.cli import _load, EXIT_BAD_INPUT as _x\n")
+    try:
+        assert private_imports("_probe") == ["wmr_mj.cli._load"]   # a public name under a private alias is fine
+    finally:
+        del MODULES["_probe"]
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_no_module_imports_private_names(module):
+    assert private_imports(module) == [], f"{module} imports private names; make them public where they live"
 
 
 def test_the_package_never_imports_the_document_builders():

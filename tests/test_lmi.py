@@ -97,7 +97,7 @@ def test_unstable_model_is_infeasible_without_a_solve():
 
 
 def test_solver_failure_is_reported_as_such(monkeypatch):
-    monkeypatch.setattr(lmi, "_solve", lambda prob, solver: ("solver_error", 0.0))
+    monkeypatch.setattr(lmi, "solve_problem", lambda prob, solver: ("solver_error", 0.0))
     r = max_decay_rate(np.array([[[-1.0]]]))
     assert r.status == "solver_failed" and not r.certified and r.P is None
 

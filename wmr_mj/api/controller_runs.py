@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Literal
 
-from wmr_mj.api.runs import Interrupted, _engine_list, _formats, _log_rate
+from wmr_mj.api.runs import Interrupted, engine_list, recording_formats, log_rate
 from wmr_mj.api.scenarios import ScenarioLike, as_scenario
 from wmr_mj.errors import WmrWarning
 from wmr_mj.output import OutputFolder
@@ -130,8 +130,8 @@ def run_controllers(scenario: ScenarioLike | None, controllers: Iterable[str] | 
     sc = as_scenario(scenario)
     kinds = check_kinds([k.strip() for k in controllers.split(",") if k.strip()] if isinstance(controllers, str)
                         else list(controllers), "controllers")
-    engines = _engine_list(engine)
-    formats = _formats(record)
+    engines = engine_list(engine)
+    formats = recording_formats(record)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
         raise ConfigError(f"must be 0 (in this process) or a number of worker processes, got {workers!r}",
                           key="workers")
@@ -143,7 +143,7 @@ def run_controllers(scenario: ScenarioLike | None, controllers: Iterable[str] | 
         raise ConfigError("recordings are files: give out=DIR as well", key="record")
     rate, notes = None, []
     if formats or log_rate_hz is not None:
-        rate, notes = _log_rate(sc, log_rate_hz, sc.simulation["control_period_s"])
+        rate, notes = log_rate(sc, log_rate_hz, sc.simulation["control_period_s"])
         rate, notes = (rate, notes) if formats else (None, [])
     for m in notes:  # a rate above the control rate: every tick is logged
         warnings.warn(m, WmrWarning, stacklevel=2)

@@ -108,7 +108,7 @@ def _engines(engine, key: str = "engine") -> list[str]:
 
 
 def _entries(scenarios, engine, overrides) -> list:
-    from wmr_mj.api.scenarios import _nest
+    from wmr_mj.api.scenarios import nest_overrides
 
     items = [scenarios] if not isinstance(scenarios, (list, tuple)) else list(scenarios)
     if not items:
@@ -125,7 +125,7 @@ def _entries(scenarios, engine, overrides) -> list:
         except ConfigError as e:
             raise e.relabelled("scenarios") if e.key == "scenario" else e
         if overrides:
-            sc = sc.with_overrides(**_nest(overrides))
+            sc = sc.with_overrides(**nest_overrides(overrides))
         out.append((sc, engines))
     return out
 

@@ -21,7 +21,7 @@ from wmr_mj.errors import ConfigError, WmrWarning
 from wmr_mj.output import OutputFolder
 from wmr_mj.scenario import Scenario
 
-__all__ = ["Run", "run", "Interrupted", "METRIC_ROWS", "RECORDING_FORMATS"]
+__all__ = ["Run", "run", "Interrupted", "METRIC_ROWS", "RECORDING_FORMATS", "engine_list", "recording_formats", "log_rate"]
 
 #: Recording formats ``record`` may ask for.
 RECORDING_FORMATS = ("mcap", "rrd")
@@ -103,7 +103,7 @@ class Run:
     @property
     def completed(self) -> bool:
         """Every engine asked for ran to the end."""
-        return len(self.engines) == len(_engine_list(self.engine)) and all(m["completed"] for m in self.metrics.values())
+        return len(self.engines) == len(engine_list(self.engine)) and all(m["completed"] for m in self.metrics.values())
 
     @property
     def interrupted(self) -> bool:
@@ -158,7 +158,8 @@ class Run:
         return f"<Run {self.scenario.name} on {self.engine} ({parts}{state})>"
 
 
-def _engine_list(engine: str) -> list[str]:
+def engine_list(engine: str) -> list[str]:
+    """The engines of ``engine`` (``"both"``: analytic and MuJoCo), checked against the known engines."""
     from wmr_mj.engines import ENGINES
 
     if engine == "both":
@@ -201,7 +202,8 @@ def _with_controller(sc: Scenario, controller, params) -> tuple[Scenario, type |
         raise e.relabelled("controller") if e.key == "controller.kind" and cls is not None else e
 
 
-def _formats(record: bool | str | Iterable[str]) -> tuple[str, ...]:
+def recording_formats(record: bool | str | Iterable[str]) -> tuple[str, ...]:
+    """The recording formats ``record`` asks for (True: every format; False: none), checked."""
     if record is True:
         return RECORDING_FORMATS
     if record is False or record is None:
@@ -213,7 +215,7 @@ def _formats(record: bool | str | Iterable[str]) -> tuple[str, ...]:
     return tuple(f for f in RECORDING_FORMATS if f in items)
 
 
-def _log_rate(sc: Scenario, log_rate_hz: float | None, control_period_s: float) -> tuple[float, list[str]]:
+def log_rate(sc: Scenario, log_rate_hz: float | None, control_period_s: float) -> tuple[float, list[str]]:
     """The effective logging rate [Hz] and a note when the asked one is above the control rate."""
     key = "log_rate_hz"
     if log_rate_hz is None:
@@ -340,8 +342,8 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
     (2.0, {})
     """
     sc, kind = _with_controller(as_scenario(scenario), controller, controller_params)
-    engines = _engine_list(engine)
-    formats = _formats(record)
+    engines = engine_list(engine)
+    formats = recording_formats(record)
     folder = None
     if out is not None:
         folder = out if isinstance(out, OutputFolder) else OutputFolder(out, if_exists, key="out")
@@ -352,7 +354,7 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
         raise ConfigError("figures are files: give out=DIR as well", key="figures")
     rate, rate_notes = None, []
     if formats or log_rate_hz is not None:  # a rate given is checked even when nothing is recorded
-        rate, rate_notes = _log_rate(sc, log_rate_hz, sc.simulation["control_period_s"])
+        rate, rate_notes = log_rate(sc, log_rate_hz, sc.simulation["control_period_s"])
         rate = rate if formats else None
     if "mujoco" in engines:
         from wmr_mj.engines import get_engine

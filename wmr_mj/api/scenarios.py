@@ -11,7 +11,7 @@ from wmr_mj.errors import ConfigError
 from wmr_mj.scenario import Scenario
 from wmr_mj.scenario import load_scenario as _load_file
 
-__all__ = ["load_scenario", "as_scenario", "ScenarioLike"]
+__all__ = ["load_scenario", "as_scenario", "ScenarioLike", "nest_overrides"]
 
 #: What the API takes wherever it needs a scenario: a loaded one, a file path or a packaged name.
 ScenarioLike = Scenario | str | Path
@@ -30,7 +30,7 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def _nest(overrides: Mapping[str, Any]) -> dict:
+def nest_overrides(overrides: Mapping[str, Any]) -> dict:
     """``{"simulation.duration_s": 10}`` -> ``{"simulation": {"duration_s": 10}}`` (later keys win)."""
     nested: dict = {}
     for path, value in overrides.items():
@@ -87,7 +87,7 @@ def load_scenario(name_or_path: str | Path | None = None, overrides: Mapping[str
         if not isinstance(overrides, Mapping):
             raise ConfigError(f"must be a dict of dot-path keys to values, got {type(overrides).__name__}",
                               key="overrides")
-        sc = sc.with_overrides(**_nest(overrides))
+        sc = sc.with_overrides(**nest_overrides(overrides))
     return sc
 
 

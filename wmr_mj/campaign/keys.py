@@ -16,7 +16,7 @@ from pydantic import BaseModel
 
 from wmr_mj.errors import ConfigError
 from wmr_mj.scenario import Scenario
-from wmr_mj.scenario.messages import _bounds_of, _constraints, interval_of
+from wmr_mj.scenario.messages import bounds_of, field_constraints, interval_of
 from wmr_mj.scenario.sections import SECTION_MODELS, SHAPE_MODELS, ScenarioFile
 from wmr_mj.scenario.types import MAX_MAGNITUDE
 
@@ -63,7 +63,7 @@ class KeyInfo:
 def _numeric_member(ann: Any) -> tuple[str, list]:
     """``(kind, constraints)`` of a number type, or of the number member of a union (``design.gamma``:
     a positive number or ``"computed"``); kind ``"other"`` when there is none."""
-    ann, found = _constraints(ann)
+    ann, found = field_constraints(ann)
     if get_origin(ann) in (Union, types.UnionType):
         for a in get_args(ann):
             kind, inner = _numeric_member(a)
@@ -108,22 +108,22 @@ def key_info(key: str, shape: str = "circle") -> KeyInfo:
             skip_name = False
             owner, owner_loc = ann, loc[i + 1:]
             continue
-        base, _ = _constraints(ann)
+        base, _ = field_constraints(ann)
         if not (isinstance(base, type) and issubclass(base, BaseModel)) or part not in base.model_fields:
             where = ".".join(key.split(".")[: len(key.split(".")) - len(loc) + i]) or "the top level"
             allowed = sorted(base.model_fields) if isinstance(base, type) and issubclass(base, BaseModel) else []
             raise ConfigError(f"{key}: unknown key in [{where}]; allowed: {', '.join(allowed) or '(none)'}")
         ann = base.model_fields[part].annotation
-        inner, _ = _constraints(ann)
+        inner, _ = field_constraints(ann)
         if get_origin(inner) is dict:
             skip_name = True
-            ann = _constraints(get_args(inner)[1])[0]
+            ann = field_constraints(get_args(inner)[1])[0]
     if skip_name:
         raise ConfigError(f"{key}: is a table of tables; name one entry and its key, e.g. {key}.NAME.KEY")
     kind, found = _numeric_member(ann)
     if kind == "other":
         return KeyInfo(key, kind)
-    b = _bounds_of(owner, owner_loc)
+    b = bounds_of(owner, owner_loc)
     if b is None or (b[0] is None and b[1] is None):
         b = _interval(found)
     lo, hi, lo_open, hi_open = b

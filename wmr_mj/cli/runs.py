@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import json
 
-from wmr_mj.cli import _CLI_KEYS, EXIT_DIVERGED, EXIT_INTERRUPTED, _load, _warnings_shown
+from wmr_mj.cli import EXIT_DIVERGED, EXIT_INTERRUPTED
+from wmr_mj.cli.common import CLI_KEYS as _CLI_KEYS, scenario_of_args as _load, warnings_shown as _warnings_shown
 from wmr_mj.errors import ConfigError
 
 __all__ = ["cmd_run"]

@@ -34,7 +34,7 @@ from wmr_mj.engines.setup import ClosedLoopSetup
 from wmr_mj.plant.compiled import Plant, plant_for
 from wmr_mj.plant.motors import motor_state_at
 from wmr_mj.plant.placement import init_delay_lines
-from wmr_mj.engines.plant_extras import _plant_extras
+from wmr_mj.engines.plant_extras import plant_extras
 from wmr_mj.engines.timeseries import TimeSeries
 from wmr_mj.engines.base import DIVERGED_RATE_RAD_S, Progress
 
@@ -224,7 +224,7 @@ def _slip_and_extras(setup, m, adr, sens, q2dot, yaw, volt, acts=None) -> dict:
     (``b`` and the wheel radii of the plant, ``d`` of S).
     """
     if setup.stressed:
-        return _plant_extras(setup, m, adr, sens, q2dot, yaw, volt, acts)
+        return plant_extras(setup, m, adr, sens, q2dot, yaw, volt, acts)
     p = setup.params
     lv, av = adr["S_linvel"], adr["chassis_angvel"]
     vS = sens[:, lv:lv + 3]

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["_plant_extras"]
+__all__ = ["plant_extras"]
 
 
-def _plant_extras(setup, m, adr, sens, q2dot, yaw, volt, acts=None) -> dict:
+def plant_extras(setup, m, adr, sens, q2dot, yaw, volt, acts=None) -> dict:
     """Wheel slip [m/s], motor torques [N m], motor currents [A] and castor angle [rad] (see the module doc).
 
     ``acts`` are the dcmotor activation states at the ticks (the scaled currents ``i' = (K_T/K_b) i`` of

@@ -28,7 +28,8 @@ import numpy as np
 from wmr_mj.plant.geometry import Part, RobotGeometry
 from wmr_mj.recording.style import GHOST_ALPHA, engine_colour, rgba01
 
-__all__ = ["TRAIL_RATE_HZ", "TRAIL_POINTS", "REFERENCE_PATH_POINTS", "robot_scene", "path_scene", "TrailScene"]
+__all__ = ["TRAIL_RATE_HZ", "TRAIL_POINTS", "REFERENCE_PATH_POINTS", "robot_scene", "path_scene", "TrailScene",
+           "vector3_msg", "colour_msg", "pose_msg", "entity_msg", "scene_update_bytes"]
 
 #: Rate of the trail messages [Hz] (at most; every logged row at lower logging rates).
 TRAIL_RATE_HZ = 10.0
@@ -45,28 +46,33 @@ def _time(t_ns: int) -> dict:
     return {"sec": int(t_ns) // 1_000_000_000, "nsec": int(t_ns) % 1_000_000_000}
 
 
-def _vec(v) -> dict:
+def vector3_msg(v) -> dict:
+    """A ``foxglove.Vector3`` message of the 3-vector ``v``."""
     return {"x": float(v[0]), "y": float(v[1]), "z": float(v[2])}
 
 
-def _colour(rgba) -> dict:
+def colour_msg(rgba) -> dict:
+    """A ``foxglove.Color`` message of the RGBA values ``rgba`` (0 to 1)."""
     return {"r": float(rgba[0]), "g": float(rgba[1]), "b": float(rgba[2]), "a": float(rgba[3])}
 
 
-def _pose(position, quaternion) -> dict:
+def pose_msg(position, quaternion) -> dict:
+    """A ``foxglove.Pose`` message (position [m], unit quaternion w, x, y, z)."""
     q = quaternion
-    return {"position": _vec(position), "orientation": {"x": float(q[0]), "y": float(q[1]), "z": float(q[2]),
+    return {"position": vector3_msg(position), "orientation": {"x": float(q[0]), "y": float(q[1]), "z": float(q[2]),
                                                         "w": float(q[3])}}
 
 
-def _entity(entity_id: str, frame_id: str, t_ns: int, frame_locked: bool, **primitives) -> dict:
+def entity_msg(entity_id: str, frame_id: str, t_ns: int, frame_locked: bool, **primitives) -> dict:
+    """A ``foxglove.SceneEntity`` in ``frame_id`` at ``t_ns`` [ns] holding the primitive lists ``primitives``."""
     e = {"timestamp": _time(t_ns), "frame_id": frame_id, "id": entity_id, "lifetime": {"sec": 0, "nsec": 0},
          "frame_locked": frame_locked, "metadata": []}
     e.update({k: list(primitives.get(k, [])) for k in _PRIMITIVES})
     return e
 
 
-def _update(entities: list[dict]) -> bytes:
+def scene_update_bytes(entities: list[dict]) -> bytes:
+    """A ``foxglove.SceneUpdate`` of ``entities`` as the JSON bytes of one MCAP message."""
     return json.dumps({"deletions": [], "entities": entities}, separators=(",", ":"), allow_nan=False).encode()
 
 
@@ -79,23 +85,23 @@ def _rotate(q, v) -> np.ndarray:
 
 def _primitives(part: Part, colour: dict) -> dict[str, list]:
     """The Foxglove primitives of one shape (MuJoCo's conventions: half sizes, cylinders along z)."""
-    s, pose = np.asarray(part.size, float), _pose(part.position, part.quaternion)
+    s, pose = np.asarray(part.size, float), pose_msg(part.position, part.quaternion)
     if part.kind == "box":
-        return {"cubes": [{"pose": pose, "size": _vec(2.0 * s), "color": colour}]}
+        return {"cubes": [{"pose": pose, "size": vector3_msg(2.0 * s), "color": colour}]}
     if part.kind in ("sphere", "ellipsoid"):
         d = 2.0 * (np.full(3, s[0]) if part.kind == "sphere" else s)
-        return {"spheres": [{"pose": pose, "size": _vec(d), "color": colour}]}
+        return {"spheres": [{"pose": pose, "size": vector3_msg(d), "color": colour}]}
     if part.kind in ("cylinder", "capsule"):
-        out = {"cylinders": [{"pose": pose, "size": _vec([2 * s[0], 2 * s[0], 2 * s[1]]), "bottom_scale": 1.0,
+        out = {"cylinders": [{"pose": pose, "size": vector3_msg([2 * s[0], 2 * s[0], 2 * s[1]]), "bottom_scale": 1.0,
                               "top_scale": 1.0, "color": colour}]}
         if part.kind == "capsule":
-            out["spheres"] = [{"pose": _pose(np.asarray(part.position) + _rotate(part.quaternion, [0, 0, h]),
-                                             part.quaternion), "size": _vec(np.full(3, 2 * s[0])), "color": colour}
+            out["spheres"] = [{"pose": pose_msg(np.asarray(part.position) + _rotate(part.quaternion, [0, 0, h]),
+                                             part.quaternion), "size": vector3_msg(np.full(3, 2 * s[0])), "color": colour}
                               for h in (-s[1], s[1])]
         return out
     if part.kind == "mesh" and part.vertices is not None and part.faces is not None:
         pts = np.asarray(part.vertices, float)[np.asarray(part.faces, np.int64).ravel()]
-        return {"triangles": [{"pose": pose, "points": [_vec(p) for p in pts], "color": colour, "colors": [],
+        return {"triangles": [{"pose": pose, "points": [vector3_msg(p) for p in pts], "color": colour, "colors": [],
                                "indices": []}]}
     return {}
 
@@ -125,14 +131,14 @@ def robot_scene(geometry: RobotGeometry, frame_prefix: str, t_ns: int, engine: s
             rgba = rgba01(engine_colour(engine), GHOST_ALPHA)
         else:
             rgba = rgba01(tint) if tint is not None and part.link == "chassis" else part.rgba
-        for k, prims in _primitives(part, _colour(rgba)).items():
+        for k, prims in _primitives(part, colour_msg(rgba)).items():
             groups.setdefault(name, {}).setdefault(k, []).extend(prims)
     entities = []
     for name in ("chassis", "castor", "wheel_right", "wheel_left"):
         if name in groups:
             frame = frame_prefix + ("base_link" if name in ("chassis", "castor") else name)
-            entities.append(_entity(frame_prefix + name, frame, t_ns, True, **groups[name]))
-    return _update(entities)
+            entities.append(entity_msg(frame_prefix + name, frame, t_ns, True, **groups[name]))
+    return scene_update_bytes(entities)
 
 
 def _points_text(xy: np.ndarray, z: float) -> list[str]:
@@ -145,8 +151,8 @@ class _LineMessage:
 
     def __init__(self, entity_id: str, colour: tuple, thickness_px: float):
         line = {"type": 0, "pose": _IDENTITY, "thickness": float(thickness_px), "scale_invariant": True,
-                "points": [], "color": _colour(colour), "colors": [], "indices": []}
-        e = _entity(entity_id, "world", 0, False, lines=[line])
+                "points": [], "color": colour_msg(colour), "colors": [], "indices": []}
+        e = entity_msg(entity_id, "world", 0, False, lines=[line])
         text = json.dumps({"deletions": [], "entities": [e]}, separators=(",", ":"))
         head, tail = text.split('"points":[]', 1)
         stamp = '"timestamp":{"sec":0,"nsec":0}'
@@ -186,7 +192,7 @@ class TrailScene:
 
     def __init__(self, entity_id: str, pose: np.ndarray, base_stride: int, z: float, colour: tuple,
                  thickness_px: float = 3.0, max_points: int = TRAIL_POINTS):
-        self._pose, self._z, self._max = pose, z, max(2, int(max_points))
+        self.pose_msg, self._z, self._max = pose, z, max(2, int(max_points))
         self._stride = max(1, int(base_stride))
         self._points: list[str] = []  # text of S at ticks 0, s, 2 s, ...
         self._next = 0                 # next tick on the stride grid not yet in _points
@@ -196,12 +202,12 @@ class TrailScene:
         """The trail from the start up to ``tick`` (included), logged at ``t_ns``."""
         if self._next <= tick:
             ticks = np.arange(self._next, tick + 1, self._stride)
-            self._points += _points_text(self._pose[ticks, :2], self._z)
+            self._points += _points_text(self.pose_msg[ticks, :2], self._z)
             self._next = int(ticks[-1]) + self._stride
             while len(self._points) > self._max:  # keep every other point: the spacing doubles
                 self._points = self._points[::2]
                 self._stride *= 2
                 self._next = (len(self._points) - 1) * self._stride + self._stride
         last_on_grid = (len(self._points) - 1) * self._stride == tick
-        pts = self._points if last_on_grid else self._points + _points_text(self._pose[[tick], :2], self._z)
+        pts = self._points if last_on_grid else self._points + _points_text(self.pose_msg[[tick], :2], self._z)
         return self._msg.text(t_ns, pts)

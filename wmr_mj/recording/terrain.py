@@ -105,19 +105,19 @@ def log_terrain_rerun(rec, drawing: TerrainDrawing | None) -> None:
 def terrain_scene(drawing: TerrainDrawing, t_ns: int = 0) -> bytes:
     """The ground as one ``foxglove.SceneUpdate`` message (JSON, like the file's other scene channels):
     entity ``terrain`` in frame ``world`` with the height field's triangles and the patches' boxes and labels."""
-    from wmr_mj.recording.foxglove_scene import _colour, _entity, _pose, _update, _vec
+    from wmr_mj.recording.foxglove_scene import colour_msg, entity_msg, pose_msg, scene_update_bytes, vector3_msg
 
     identity = (0.0, 0.0, 0.0, 1.0)
     triangles, cubes, texts = [], [], []
     if drawing.vertices is not None:
-        triangles.append({"pose": _pose((0.0, 0.0, 0.0), identity), "points": [_vec(v) for v in drawing.vertices],
-                          "color": _colour((1.0, 1.0, 1.0, 1.0)),
-                          "colors": [_colour(np.asarray(c, float) / 255.0) for c in drawing.colors],
+        triangles.append({"pose": pose_msg((0.0, 0.0, 0.0), identity), "points": [vector3_msg(v) for v in drawing.vertices],
+                          "color": colour_msg((1.0, 1.0, 1.0, 1.0)),
+                          "colors": [colour_msg(np.asarray(c, float) / 255.0) for c in drawing.colors],
                           "indices": [int(i) for i in np.asarray(drawing.triangles).ravel()]})
     for c, half, rgba, label in drawing.boxes:
-        pose = _pose(c, identity)
-        cubes.append({"pose": pose, "size": _vec(2.0 * np.asarray(half, float)),
-                      "color": _colour(np.asarray(rgba, float) / 255.0)})
+        pose = pose_msg(c, identity)
+        cubes.append({"pose": pose, "size": vector3_msg(2.0 * np.asarray(half, float)),
+                      "color": colour_msg(np.asarray(rgba, float) / 255.0)})
         texts.append({"pose": pose, "billboard": True, "font_size": 14.0, "scale_invariant": True,
-                      "color": _colour((0.1, 0.1, 0.1, 1.0)), "text": label})
-    return _update([_entity("terrain", "world", t_ns, False, triangles=triangles, cubes=cubes, texts=texts)])
+                      "color": colour_msg((0.1, 0.1, 0.1, 1.0)), "text": label})
+    return scene_update_bytes([entity_msg("terrain", "world", t_ns, False, triangles=triangles, cubes=cubes, texts=texts)])

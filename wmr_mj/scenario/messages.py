@@ -20,7 +20,7 @@ from pydantic.fields import FieldInfo
 from wmr_mj.errors import ConfigError
 from wmr_mj.scenario.types import MAX_MAGNITUDE
 
-__all__ = ["config_error", "dotted"]
+__all__ = ["config_error", "dotted", "field_constraints", "bounds_of", "interval_of"]
 
 _TYPE_WORDS = {
     "float_type": "a number", "float_parsing": "a number", "int_type": "a whole number", "int_parsing": "a whole number",
@@ -53,7 +53,7 @@ def _strip_optional(ann: Any) -> Any:
     return ann
 
 
-def _constraints(ann: Any) -> tuple[Any, list]:
+def field_constraints(ann: Any) -> tuple[Any, list]:
     """The type inside ``Annotated``/``Optional`` wrappers and the constraints met on the way."""
     found: list = []
     while True:
@@ -67,7 +67,7 @@ def _constraints(ann: Any) -> tuple[Any, list]:
             return ann, found
 
 
-def _bounds_of(model: type[BaseModel] | None, loc: tuple) -> tuple[Any, Any, bool, bool] | None:
+def bounds_of(model: type[BaseModel] | None, loc: tuple) -> tuple[Any, Any, bool, bool] | None:
     """``(lo, hi, lo_open, hi_open)`` of the number at ``loc`` inside ``model``, or ``None``."""
     ann: Any = model
     found: list = []
@@ -76,12 +76,12 @@ def _bounds_of(model: type[BaseModel] | None, loc: tuple) -> tuple[Any, Any, boo
             if not (isinstance(ann, type) and issubclass(ann, BaseModel)) or part not in ann.model_fields:
                 return None
             f = ann.model_fields[part]
-            ann, found = _constraints(f.annotation)
+            ann, found = field_constraints(f.annotation)
             found = list(f.metadata) + found
         else:  # a list index
             if get_origin(ann) is not list:
                 return None
-            ann, found = _constraints(get_args(ann)[0])
+            ann, found = field_constraints(get_args(ann)[0])
     return interval_of(found)
 
 
@@ -125,11 +125,11 @@ def _matrix_shape(model: type[BaseModel] | None, loc: tuple) -> tuple[int, int] 
         if not (isinstance(ann, type) and issubclass(ann, BaseModel)) or part not in ann.model_fields:
             return None
         f = ann.model_fields[part]
-        ann, outer = _constraints(f.annotation)
+        ann, outer = field_constraints(f.annotation)
         outer = list(f.metadata) + outer
     if get_origin(ann) is not list:
         return None
-    row, inner = _constraints(get_args(ann)[0])
+    row, inner = field_constraints(get_args(ann)[0])
     if get_origin(row) is not list:
         return None
     rows = next((m.min_length for m in outer if isinstance(m, at.Len)), None)
@@ -144,7 +144,7 @@ def _message(err: dict, model: type[BaseModel] | None, loc: tuple) -> str:
     if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
         if isinstance(v, float) and not math.isfinite(v):
             return f"must be finite, got {v!r}"
-        b = _bounds_of(model, loc)
+        b = bounds_of(model, loc)
         if b is None or all(x is None for x in b[:2]):
             op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}[kind]
             bound = next(iter(ctx.values()))
@@ -194,7 +194,7 @@ def config_error(err: dict, model: type[BaseModel], loc: tuple | None = None, pr
                 if not (isinstance(m, type) and issubclass(m, BaseModel)) or part not in m.model_fields:
                     m = None
                     break
-                m = _constraints(m.model_fields[part].annotation)[0]
+                m = field_constraints(m.model_fields[part].annotation)[0]
                 if get_origin(m) is dict:
                     m, dict_key = get_args(m)[1], True
             allowed = list(m.model_fields) if isinstance(m, type) and issubclass(m, BaseModel) else []

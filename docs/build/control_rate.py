@@ -13,7 +13,7 @@ import numpy as np
 
 from docs.build.numbers import hz as _hz, ms as _ms, words as _words
 from docs.build.sections import section_text, update_copies, update_document
-from wmr_mj.checks.control_rate_study import STABLE_WHEEL_ERROR_RAD, TABLE_HEADER, format_row, study
+from wmr_mj.checks.control_rate_study import STABLE_WHEEL_ERROR_RAD, TABLE_HEADER, format_row, study, verdicts as summary
 
 __all__ = ["DOC_CASES", "DOC_TIMESTEPS_MS", "DOC_DURATION_S", "collect", "render", "build", "summary", "headline",
            "COMMAND", "DOCUMENT"]
@@ -47,43 +47,6 @@ def collect(progress=None) -> dict:
             m = build_model(sc)
             out["wheel_solref_timeconst_s"] = float(m.geom("wheel_right_collision").solref[0])
     return out
-
-
-def summary(case: dict) -> dict:
-    """The computed findings of one case: slowest stable and first unstable period per engine, agreement."""
-    rows = case["rows"]
-    ana = {r["control_period_s"]: r["stable"] for r in rows if r["engine"] == "analytic"}
-    conv = {r["control_period_s"]: r for r in rows
-            if r["engine"] == "mujoco" and abs(r["physics_timestep_s"] - r["control_period_s"] / 4) < _EPS}
-    T_lin = case["linear_limit_s"]
-
-    def slowest(d):
-        ok = [T for T, s in d.items() if s]
-        return max(ok) if ok else None
-
-    def first_bad(d):
-        bad = [T for T, s in d.items() if not s]
-        return min(bad) if bad else None
-
-    a_ok, a_bad = slowest(ana), first_bad(ana)
-    m_ok = slowest({T: r["stable"] for T, r in conv.items()})
-    m_bad = first_bad({T: r["stable"] for T, r in conv.items()})
-    agree = all(x is not None for x in (a_ok, a_bad, m_ok, m_bad)) and a_ok <= T_lin < a_bad and m_ok <= T_lin < m_bad
-    # MuJoCo's verdict at dt = T_c / j against the linear one, per j
-    wrong = {}
-    for j in (1, 2, 4):
-        wrong[j] = sorted(r["control_period_s"] for r in rows if r["engine"] == "mujoco"
-                          and abs(r["physics_timestep_s"] - r["control_period_s"] / j) < _EPS
-                          and r["stable"] != (r["linear_rho"] < 1.0))
-    Td = case["default_control_period_s"]
-    at_default = [r for r in rows if abs(r["control_period_s"] - Td) < _EPS]
-    return {"analytic_slowest_stable_s": a_ok, "analytic_first_unstable_s": a_bad,
-            "mujoco_slowest_stable_s": m_ok, "mujoco_first_unstable_s": m_bad,
-            "mujoco_dt_at_slowest_s": m_ok / 4 if m_ok else None, "agree_with_linear": agree,
-            "mujoco_wrong_by_divisor": wrong,
-            "default_stable": bool(at_default) and all(r["stable"] for r in at_default),
-            "default_rows_agree": len({r["stable"] for r in at_default}) == 1,
-            "default_margin": T_lin / Td}
 
 
 def _rate(case) -> int:

@@ -22,7 +22,7 @@ import warnings
 
 import numpy as np
 
-__all__ = ["zoh_spectral_radius", "linear_limit_s", "run_at", "study", "STABLE_WHEEL_ERROR_RAD", "format_row",
+__all__ = ["zoh_spectral_radius", "linear_limit_s", "run_at", "study", "verdicts", "STABLE_WHEEL_ERROR_RAD", "format_row",
            "TABLE_HEADER"]
 
 #: A run is stable when ``max |q2 - q2_ref|`` stays below this [rad] (the 2 kHz runs stay below 1e-4).
@@ -150,3 +150,46 @@ def format_row(r: dict) -> str:
     verdict = "yes" if r["stable"] else f"no ({r['stop_reason'] or 'error grows'})"
     return head + (f"{verdict} | {r['max_wheel_error_rad']:.3g} | {r['max_dist_m']:.3g} | "
                    f"{r['max_abs_voltage_v']:.4g} |")
+
+
+#: Periods and steps equal to within this [s] are the same.
+_EPS = 1e-12
+
+
+def verdicts(case: dict) -> dict:
+    """The verdicts on one :func:`study` (``case``): the slowest stable and the first unstable period tested per
+    engine (MuJoCo at ``dt = T_c / 4``), whether they bracket the linear limit, the periods at which MuJoCo with
+    ``dt = T_c / j`` (j = 1, 2, 4) disagrees with the linear verdict, and the default period's margin."""
+    rows = case["rows"]
+    ana = {r["control_period_s"]: r["stable"] for r in rows if r["engine"] == "analytic"}
+    conv = {r["control_period_s"]: r for r in rows
+            if r["engine"] == "mujoco" and abs(r["physics_timestep_s"] - r["control_period_s"] / 4) < _EPS}
+    T_lin = case["linear_limit_s"]
+
+    def slowest(d):
+        ok = [T for T, s in d.items() if s]
+        return max(ok) if ok else None
+
+    def first_bad(d):
+        bad = [T for T, s in d.items() if not s]
+        return min(bad) if bad else None
+
+    a_ok, a_bad = slowest(ana), first_bad(ana)
+    m_ok = slowest({T: r["stable"] for T, r in conv.items()})
+    m_bad = first_bad({T: r["stable"] for T, r in conv.items()})
+    agree = all(x is not None for x in (a_ok, a_bad, m_ok, m_bad)) and a_ok <= T_lin < a_bad and m_ok <= T_lin < m_bad
+    # MuJoCo's verdict at dt = T_c / j against the linear one, per j
+    wrong = {}
+    for j in (1, 2, 4):
+        wrong[j] = sorted(r["control_period_s"] for r in rows if r["engine"] == "mujoco"
+                          and abs(r["physics_timestep_s"] - r["control_period_s"] / j) < _EPS
+                          and r["stable"] != (r["linear_rho"] < 1.0))
+    Td = case["default_control_period_s"]
+    at_default = [r for r in rows if abs(r["control_period_s"] - Td) < _EPS]
+    return {"analytic_slowest_stable_s": a_ok, "analytic_first_unstable_s": a_bad,
+            "mujoco_slowest_stable_s": m_ok, "mujoco_first_unstable_s": m_bad,
+            "mujoco_dt_at_slowest_s": m_ok / 4 if m_ok else None, "agree_with_linear": agree,
+            "mujoco_wrong_by_divisor": wrong,
+            "default_stable": bool(at_default) and all(r["stable"] for r in at_default),
+            "default_rows_agree": len({r["stable"] for r in at_default}) == 1,
+            "default_margin": T_lin / Td}

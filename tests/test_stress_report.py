@@ -117,3 +117,25 @@ def test_summary_counts_and_limits_follow_the_numbers():
     assert "**b** ends 9.39 m off the path" in s and "4.6e-05 rad" in s and "**c** diverges at t = 12.32 s" in s
     assert "L/R of 10 ms on paper_circle" in s                     # 30 ms fails on MuJoCo: the last good is 10
     assert "sensing 0.25 ms and actuation 0.625 ms on paper_circle" in s
+
+
+def test_stress_command_prints_each_run_and_json(monkeypatch, capsys):
+    import json
+
+    from wmr_mj.cli import main
+
+    row = {"label": "circle_payload", "scenario": "circle_payload", "analytic": _fig(1.2e-3), "mujoco": _fig(9.4),
+           "nominal_key": ("paper_circle", 0.0005, 0.0005)}
+    nom = {"label": "paper_circle (T_c 0.5 ms, step 0.5 ms)", "analytic": {"refused": "no"}, "mujoco": _fig(2e-4)}
+    study = stress_report.StressStudy([row], {row["nominal_key"]: nom}, [], {}, "4.0.1")
+    calls = []
+    monkeypatch.setattr(stress_report, "stress_study",
+                        lambda progress=None, limits=True, workers=None: calls.append((limits, workers)) or study)
+    assert main(["stress", "--workers", "0", "--no-limits"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert calls == [(False, 0)] and len(out) == 5
+    assert out[1].split()[:2] == ["paper_circle", "(T_c"] and "refused" in out[1]
+    assert out[4].split() == ["circle_payload", "mujoco", "True", "9.4", "3e-05"]
+    assert main(["stress", "--json"]) == 0
+    js = json.loads(capsys.readouterr().out)
+    assert js["rows"][0]["mujoco"]["max_dist_m"] == 9.4 and js["nominal"][0]["control_period_s"] == 0.0005

@@ -8,7 +8,6 @@ Every verdict sentence is computed here from the numbers it sits beside. ``--che
 from __future__ import annotations
 
 import re
-import time
 from pathlib import Path
 
 from docs.build.numbers import interval as _iv, sig
@@ -255,9 +254,8 @@ def build(check: bool, progress=None, workers: int | None = None, out: Path = DO
     from docs.build.sections import update_document
     from wmr_mj.checks.certificates_study import compute
 
-    t0 = time.perf_counter()
-    data = compute(quiet=progress is None, workers=workers)
-    text = render(data, time.perf_counter() - t0)
+    st = compute(quiet=progress is None, workers=workers)
+    text = render(st.as_json(), st.wall_time_s)
     if not check:
         return [update_document(out, text, check=False)]
     ok, why = same_document(out.read_text(encoding="utf-8"), text)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import itertools
 import sys
 import time
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -25,7 +25,7 @@ from wmr_mj.design.lmi_report import lmi_report
 from wmr_mj.output import jsonable
 from wmr_mj.scenario import load_scenario
 
-__all__ = ["compute", "corner_sampling", "add_corner_sampling", "SCENARIOS", "GAINS", "ENGINES", "SUPPLY_V", "BOX_RUN_S"]
+__all__ = ["CertificatesStudy", "compute", "corner_sampling", "add_corner_sampling", "SCENARIOS", "GAINS", "ENGINES", "SUPPLY_V", "BOX_RUN_S"]
 
 SCENARIOS = ("paper_circle", "paper_ellipse")
 GAINS = ("sqs", "lmi_min_gain", "lmi_max_decay")
@@ -72,6 +72,30 @@ def corner_sampling(name: str, K, joint_box: dict) -> dict:
             "unstable": bad}
 
 
+@dataclass
+class CertificatesStudy:
+    """Every number of the certificates study (:func:`compute`), JSON-able.
+
+    Attributes
+    ----------
+    options : dict
+        The LMI options (peak feedback voltage, initial-error box), the 48 V supply, the hold threshold, the
+        outside factor and the length of the box runs.
+    scenarios : dict
+        Scenario -> ``{"gains": {gain: {"lmi", "lmi_wall_time_s", "initial_feedback_v", "runs", "corner_runs",
+        "corner_sampling"}}, "paper", "F_abscissa"}``.
+    wall_time_s : float
+        The time :func:`compute` took [s].
+    """
+
+    options: dict
+    scenarios: dict
+    wall_time_s: float = 0.0
+
+    def as_json(self) -> dict:
+        return {"options": self.options, "scenarios": self.scenarios, "wall_time_s": self.wall_time_s}
+
+
 def add_corner_sampling(data: dict) -> dict:
     """Add :func:`corner_sampling` to every gain of ``data`` that lacks it."""
     for name, sc in data["scenarios"].items():
@@ -110,13 +134,15 @@ def _corner_runs(name: str, K, runs: list, engine: str) -> list[dict]:
     return [run_corner(setup, c, engine) for c in runs]
 
 
-def compute(quiet: bool = True, scenarios=SCENARIOS, with_corners: bool = True, workers: int | None = 0) -> dict:
-    """Every number of the document (JSON-able), the independent parts on ``workers`` processes
+def compute(quiet: bool = True, scenarios=SCENARIOS, with_corners: bool = True,
+            workers: int | None = 0) -> CertificatesStudy:
+    """Every number of the document, the independent parts on ``workers`` processes
     (:func:`wmr_mj.checks.parallel.run_tasks`; the numbers do not depend on it): first the LMI figures of every
     gain, then every run."""
     from wmr_mj.checks.parallel import Task, run_tasks
 
     progress = None if quiet else (lambda m: _say(m, False))
+    t0 = time.perf_counter()
     opts = LMIOptions()
     out = {"options": {"peak_feedback_v": opts.peak_feedback_v, "initial_error_rad": opts.initial_error_rad,
                        "initial_rate_error_rad_s": opts.initial_rate_error_rad_s, "supply_v": SUPPLY_V,
@@ -170,4 +196,5 @@ def compute(quiet: bool = True, scenarios=SCENARIOS, with_corners: bool = True, 
                         if k in row}
         out["scenarios"][name] = {"gains": gains, "paper": {k: sc.paper.get(k) for k in ("gamma",)},
                                   "F_abscissa": float(np.max(np.linalg.eigvals(np.asarray(sc.design["F"])).real))}
-    return add_corner_sampling(jsonable(out))
+    data = add_corner_sampling(jsonable(out))
+    return CertificatesStudy(data["options"], data["scenarios"], time.perf_counter() - t0)

@@ -218,7 +218,7 @@ def update_document(path: Path, text: str, check: bool, max_diff_lines: int = 60
 
 
 def update_sections(path: Path, bodies: dict[str, str], command: str, check: bool, max_diff_lines: int = 60,
-                    what: str = "--doc") -> DocResult:
+                    what: str = "document") -> DocResult:
     """Replace the generated sections ``bodies`` of the document at ``path``, or (``check``) compare them."""
     path = Path(path)
     old = _read(path, what)

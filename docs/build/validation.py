@@ -1,7 +1,8 @@
 """``docs/validation.md`` (with ``docs/validation.json`` and the figures in ``docs/figures``) from the
 numbers of :func:`wmr_mj.checks.validation_report.validate`: ``python -m docs.build validation``.
 
-Pure functions of the data: the same numbers give the same text, so ``--check`` can compare exactly. Numbers at round-off level are printed as bounds (:func:`tiny`), the date, git
+Pure functions of the data: the same numbers give the same text, so ``--check`` can compare exactly.
+Numbers at round-off level are printed as bounds (:func:`~docs.build.numbers.tiny`), the date, git
 revision and package versions go into an unchecked block. The section ``validation-summary`` is
 copied verbatim into ``README.md``.
 """
@@ -13,8 +14,8 @@ from pathlib import Path
 
 from docs.build.numbers import ratio_range, sci, sig, tiny
 from docs.build.sections import UNCHECKED_BEGIN, UNCHECKED_END, section_text, update_copies, update_document
-from wmr_mj.checks.validation_claims import certificate_verdict, claims, error_ratios, gain_verdict, reproduced, \
-    supply_verdict
+from wmr_mj.checks.validation_claims import (certificate_verdict, claims, error_ratios, gain_verdict, reproduced,
+                                             supply_verdict)
 
 __all__ = ["render_report", "render_summary", "build", "data_path", "COMMAND", "DOCUMENT", "FIGURES"]
 

@@ -2,9 +2,10 @@
 
 The studies behind the generated documents (stress, certificates) are many independent closed-loop runs;
 :func:`run_tasks` spreads them over ``workers`` processes (``concurrent.futures`` with the ``spawn`` start
-method: a fresh interpreter per worker, so no BLAS or numba thread state is inherited by a fork). Each run
-is deterministic and computed by the same code in whichever process, so the results do not depend on
-``workers``; ``workers`` 0 or 1 runs the tasks one after another in this process.
+method: a fresh interpreter per worker, so no BLAS or numba thread state is inherited by a fork), each worker
+with one BLAS thread (the pool is the parallelism; BLAS threads of two workers on two cores only wait for each
+other). Each run is deterministic and computed by the same code in whichever process, so the results do not
+depend on ``workers``; ``workers`` 0 or 1 runs the tasks one after another in this process.
 """
 
 from __future__ import annotations
@@ -41,6 +42,13 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+def _one_blas_thread() -> None:
+    """Initializer of a worker: one BLAS thread for the rest of its life."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1, user_api="blas")
+
+
 def run_tasks(tasks: list[Task], workers: int | None = None, progress=None) -> list[Any]:
     """The result of every task, in the order of ``tasks``.
 
@@ -63,7 +71,7 @@ def run_tasks(tasks: list[Task], workers: int | None = None, progress=None) -> l
     order = sorted(range(len(tasks)), key=lambda i: -tasks[i].cost)
     results: list[Any] = [None] * len(tasks)
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx, initializer=_one_blas_thread) as pool:
         futures = {i: pool.submit(tasks[i].fn, *tasks[i].args, **tasks[i].kwargs) for i in order}
         for n, i in enumerate(order):
             results[i] = futures[i].result()

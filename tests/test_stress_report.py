@@ -3,7 +3,6 @@ the --check mode, and the committed report against the shipped stress scenarios.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np

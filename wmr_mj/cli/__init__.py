@@ -18,7 +18,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from wmr_mj.cli.common import CLI_KEYS as _CLI_KEYS, scenario_of_args as _load, warnings_shown as _warnings_shown
+from wmr_mj.cli.common import scenario_of_args as _load, warnings_shown as _warnings_shown
 from wmr_mj.errors import ConfigError
 
 __all__ = ["main"]

@@ -31,6 +31,8 @@ SCENARIOS = ("paper_circle", "paper_ellipse")
 GAINS = ("sqs", "lmi_min_gain", "lmi_max_decay")
 ENGINES = ("analytic", "mujoco")
 SUPPLY_V = 48.0
+#: Box runs per task of the pool (:func:`compute`).
+CORNER_CHUNK = 8
 #: Box runs are this long [s] (divergence shows within a second; the nominal and 48 V runs are full length).
 BOX_RUN_S = 20.0
 
@@ -137,9 +139,11 @@ def _corner_runs(name: str, K, runs: list, engine: str) -> list[dict]:
 def compute(quiet: bool = True, scenarios=SCENARIOS, with_corners: bool = True,
             workers: int | None = 0) -> CertificatesStudy:
     """Every number of the document, the independent parts on ``workers`` processes
-    (:func:`wmr_mj.checks.parallel.run_tasks`; the numbers do not depend on it): first the LMI figures of every
-    gain, then every run."""
-    from wmr_mj.checks.parallel import Task, run_tasks
+    (:class:`wmr_mj.checks.parallel.TaskPool`; the numbers do not depend on it): the LMI figures of every gain,
+    and each gain's runs (nominal and 48 V; the box runs per engine) as soon as its figures are there."""
+    from concurrent.futures import as_completed
+
+    from wmr_mj.checks.parallel import Task, TaskPool
 
     progress = None if quiet else (lambda m: _say(m, False))
     t0 = time.perf_counter()
@@ -150,23 +154,26 @@ def compute(quiet: bool = True, scenarios=SCENARIOS, with_corners: bool = True,
                        "box_run_s": BOX_RUN_S},
            "scenarios": {}}
     pairs = [(name, g) for name in scenarios for g in GAINS]
-    lmis = run_tasks([Task(_gain_lmi, p, cost=1, label=f"{p[0]}: {p[1]}: LMI certificates") for p in pairs],
-                     workers, progress)
-    tasks, where = [], []
-    for (name, g), row in zip(pairs, lmis):
-        K = row["lmi"]["K"]
-        tasks.append(Task(_nominal_runs, (name, K), cost=5, label=f"{name}: {g}: nominal and 48 V runs"))
-        where.append((name, g, "runs", None))
-        if with_corners:
-            cs = corner_set(row["lmi"]["certified_box"])
-            half = (len(cs) + 1) // 2
-            for e in ENGINES:
-                for part in (cs[:half], cs[half:]):
-                    if part:
-                        tasks.append(Task(_corner_runs, (name, K, part, e), cost=len(part),
-                                          label=f"{name}: {g}: {len(part)} box runs on {e}"))
+    lmis, where, futures = {}, [], []
+    with TaskPool(workers) as pool:
+        lmi_futures = {pool.submit(Task(_gain_lmi, p)): p for p in pairs}
+        # each gain's runs start as soon as its LMI figures are there (they need its K and certified box)
+        for f in as_completed(lmi_futures):
+            name, g = lmi_futures[f]
+            row = lmis[(name, g)] = f.result()
+            if progress:
+                progress(f"{name}: {g}: LMI certificates done")
+            K = row["lmi"]["K"]
+            where.append((name, g, "runs", None))
+            futures.append(pool.submit(Task(_nominal_runs, (name, K))))
+            if with_corners:
+                cs = corner_set(row["lmi"]["certified_box"])
+                for e in ENGINES:
+                    for i in range(0, len(cs), CORNER_CHUNK):  # small tasks: the two workers finish together
                         where.append((name, g, "corners", e))
-    results = run_tasks(tasks, workers, progress)
+                        futures.append(pool.submit(Task(_corner_runs, (name, K, cs[i:i + CORNER_CHUNK], e))))
+        results = [f.result() for f in futures]
+    lmis = [lmis[p] for p in pairs]
     corner_rows = {p: [] for p in pairs}
     for (name, g, kind, e), res in zip(where, results):
         if kind == "runs":

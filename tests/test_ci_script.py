@@ -50,8 +50,7 @@ def test_ci_runs_every_step_and_removes_its_temporary_folder(tmp_path):
     r, tmpdir, calls, repo = _run_ci(tmp_path)
     assert r.returncode == 0, r.stderr
     tools = [c.split()[0] for c in calls]
-    assert tools == ["pip", "wmr-mj", "pip", "pytest", "pip", "pip", "pytest",
-                     "wmr-mj", "wmr-mj", "wmr-mj", "wmr-mj", "python"]
+    assert tools == ["pip", "wmr-mj", "pip", "pytest", "pip", "pip", "pytest", "python"]
     run_call = calls[1].split()
     assert run_call[2:] == ["run"] and Path(run_call[1]).is_relative_to(tmpdir)   # the README's default run
     # Quick start 1 and the drift step: the newest allowed versions, the fast tests
@@ -63,10 +62,7 @@ def test_ci_runs_every_step_and_removes_its_temporary_folder(tmp_path):
     assert calls[5].split()[2:] == ["install", "-q", "--no-deps", str(repo)]
     assert calls[6].split()[2:] == []
     assert "drift: the fast tests on the newest allowed versions ended with exit code 0" in r.stdout
-    assert [c.split()[2:] for c in calls[7:]] == [["report", "--check"], ["control-rate", "--check"],
-                                                 ["contact-study", "--check"],
-                                                 ["schema", "--check", "scenarios/scenario.schema.json"],
-                                                 ["-m", "wmr_mj.campaign.robustness_doc", "--check"]]
+    assert [c.split()[2:] for c in calls[7:]] == [["-m", "docs.build", "all", "--check", "--quiet"]]
     assert all(Path(c.split()[1]) == repo for c in calls[2:4] + calls[6:])     # tests and checks in the tree
     assert sorted(p.name for p in repo.iterdir()) == [".ci"]                     # nothing written into the tree
     assert list(tmpdir.iterdir()) == []                                          # nothing left behind

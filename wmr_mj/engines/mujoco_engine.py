@@ -37,7 +37,7 @@ from wmr_mj.engines.tick_kernel import quantise_voltage
 from wmr_mj.plant.compiled import Plant, plant_for
 from wmr_mj.plant.motors import motor_state_at
 from wmr_mj.plant.placement import init_delay_lines
-from wmr_mj.engines.plant_extras import _plant_extras
+from wmr_mj.engines.plant_extras import plant_extras
 from wmr_mj.engines.timeseries import TimeSeries
 from wmr_mj.engines.base import DIVERGED_RATE_RAD_S, Progress
 
@@ -234,7 +234,7 @@ def _slip_and_extras(setup, m, adr, sens, q2dot, yaw, volt, acts=None, torque=No
     ``volt`` are the commanded voltages; with an actuation delay the currents and torques are those of the voltage
     the motors receive at the ticks (:func:`~wmr_mj.engines.run_extras.applied_voltage_v`). ``acts``, ``torque``:
     the dcmotor current states at the ticks and the wheel torques MuJoCo applied in the step after each (see
-    :func:`~wmr_mj.engines.plant_extras._plant_extras`).
+    :func:`~wmr_mj.engines.plant_extras.plant_extras`).
 
     Longitudinal slip of a wheel is its hub's forward speed minus ``r theta'`` (positive: the
     ground moves the wheel faster than it turns); lateral slip its hub's sideways speed. The hub
@@ -244,7 +244,7 @@ def _slip_and_extras(setup, m, adr, sens, q2dot, yaw, volt, acts=None, torque=No
     if setup.stressed:
         if setup.actuation_delay_steps:
             volt = applied_voltage_v(volt, setup.feedforward_v[0], setup.actuation_delay_steps, setup.substeps)[0]
-        return _plant_extras(setup, m, adr, sens, q2dot, yaw, volt, acts, torque)
+        return plant_extras(setup, m, adr, sens, q2dot, yaw, volt, acts, torque)
     p = setup.params
     lv, av = adr["S_linvel"], adr["chassis_angvel"]
     vS = sens[:, lv:lv + 3]

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["_plant_extras"]
+__all__ = ["plant_extras"]
 
 
-def _plant_extras(setup, m, adr, sens, q2dot, yaw, volt, acts=None, torque=None) -> dict:
+def plant_extras(setup, m, adr, sens, q2dot, yaw, volt, acts=None, torque=None) -> dict:
     """Wheel slip [m/s], motor torques [N m], motor currents [A] and castor angle [rad] (see the module doc).
 
     ``volt`` are the voltages the motors receive at the ticks [V] (with an actuation delay not the commanded ones).

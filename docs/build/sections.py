@@ -1,6 +1,6 @@
 """Generated Markdown documents: write them, or ``--check`` that the committed text is what the generator makes.
 
-Two kinds of generated text:
+Two kinds of generated text (every document is built by ``python -m docs.build NAME``):
 
 * a **whole document** (``docs/validation.md``, ``docs/control-rate.md``): the generator makes every line;
 * **marked sections** of a hand-written document (the contact-study tables of ``mjcf/README.md``, the
@@ -222,7 +222,7 @@ def update_document(path: Path, text: str, check: bool, max_diff_lines: int = 60
 
 
 def update_sections(path: Path, bodies: dict[str, str], command: str, check: bool, max_diff_lines: int = 60,
-                    what: str = "--doc") -> DocResult:
+                    what: str = "document") -> DocResult:
     """Replace the generated sections ``bodies`` of the document at ``path``, or (``check``) compare them."""
     path = Path(path)
     old = _read(path, what)

@@ -212,25 +212,19 @@ def test_schema_json_verdicts(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["title"] == "wmr-mj scenario"
 
 
-def test_stress_json_is_one_object_without_progress(tmp_path, monkeypatch, capsys):
+def test_stress_json_is_one_object_without_progress(monkeypatch, capsys):
+    """``wmr-mj stress --json`` prints one JSON object of the study (its rows and MuJoCo's version) and nothing on
+    stderr: the study gets no progress callback."""
     from wmr_mj.checks import stress_report
 
     calls = []
-    monkeypatch.setattr(stress_report, "generate", lambda progress: calls.append(progress) or "# stress\n")
-    doc = tmp_path / "stress.md"
-    assert main(["stress", "--out", str(doc), "--json"]) == 0
+    study = stress_report.StressStudy([], {}, [], {}, "4.0.1")
+    monkeypatch.setattr(stress_report, "stress_study",
+                        lambda progress=None, limits=True, workers=None: calls.append(progress) or study)
+    assert main(["stress", "--json", "--no-limits"]) == 0
     cap = capsys.readouterr()
-    assert calls == [None] and cap.err == ""  # no progress callback, nothing on stderr
-    js = json.loads(cap.out)
-    assert js["documents"][0] == {"path": str(doc), "state": "written"} and js["up_to_date"] is True
-    assert main(["stress", "--out", str(doc), "--check", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["documents"][0]["state"] == "up to date"
-    doc.write_text("# old\n")
-    assert main(["stress", "--out", str(doc), "--check", "--json"]) == 1
-    cap = capsys.readouterr()
-    js = json.loads(cap.out)
-    assert js["up_to_date"] is False and js["documents"][0]["state"] == "differs from a fresh run"
-    assert cap.err.startswith(f"{doc}: differs from a fresh run\n")  # the stale document on stderr, with its diff
+    assert calls == [None] and cap.err == ""
+    assert json.loads(cap.out) == {"rows": [], "nominal": [], "limits": {}, "mujoco_version": "4.0.1"}
 
 
 # ------------------------------------------------------------------ unknown names, and whose key an error has

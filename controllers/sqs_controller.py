@@ -3,7 +3,7 @@
 ``V_k = sat(V_ff,k + K eta_k)``, ``eta = [q2_ref - q2, q2'_ref - q2']``, one static gain ``K`` from the SQS
 design (Section III-C, :mod:`controllers.sqs`). The scalar law is :class:`controllers.tracking.TrackingController`
 as it is (so a run through the interface gives the scalar law's results bit for bit: the fingerprints of
-``tests/test_default_runs_unchanged.py``); it is a linear law, so
+``tests/engines/test_default_runs_unchanged.py``); it is a linear law, so
 engines may run it compiled (:meth:`SQSController.linear_law`).
 """
 

@@ -1,6 +1,6 @@
 """Fingerprints of the default runs: SHA-256 of every array of their time series, bit for bit.
 
-Used by ``tests/test_default_runs_unchanged.py`` to show that options which are off by default (the plant
+Used by ``tests/engines/test_default_runs_unchanged.py`` to show that options which are off by default (the plant
 stressors, the fast paths) leave every default result exactly as it was. The reference fingerprints in
 ``tests/data/default_runs_sha256.json`` are written by ``python tests/default_runs.py --write`` in the locked
 environment (``.ci/lock.txt``); they hold for the machine, numpy and MuJoCo build that wrote them

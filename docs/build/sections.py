@@ -258,7 +258,7 @@ def update_copies(doc_text: str, doc_path: Path, command: str, check: bool) -> l
     """Copy every generated section of ``doc_text`` that the tree's ``README.md`` also has into it (or check).
 
     The README states the documents' headline numbers in sections copied verbatim from them, so the
-    README's numbers are the documents'; ``tests/test_generated_docs.py`` checks the copies without rerunning.
+    README's numbers are the documents'; ``tests/project/test_generated_docs.py`` checks the copies without rerunning.
     """
     readme = repo_readme(doc_path)
     if readme is None or readme.resolve() == Path(doc_path).resolve():

@@ -220,7 +220,7 @@ def _closed_loop(L: list, data: dict) -> None:
 
 def data_path(out_path: Path) -> Path:
     """The numbers behind the report, beside it (``docs/validation.json``): the report is a pure function
-    of them, which ``tests/test_validation_report.py`` checks without rerunning."""
+    of them, which ``tests/checks/test_validation_report.py`` checks without rerunning."""
     return Path(out_path).with_suffix(".json")
 
 

@@ -1,7 +1,7 @@
 """The verdicts of the validation report, computed from the numbers beside them.
 
 Each verdict function takes numbers and returns words; the thresholds are the constants below,
-so a changed number changes the verdict (``tests/test_validation_report.py`` flips each one).
+so a changed number changes the verdict (``tests/checks/test_validation_report.py`` flips each one).
 :func:`claims` applies them to the data of :func:`wmr_mj.checks.validation_report.collect`.
 """
 

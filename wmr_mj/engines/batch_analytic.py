@@ -16,7 +16,7 @@ the same ``np.mean`` as the one-run engine's. The comparison metrics
 (:func:`~wmr_mj.engines.batch_analytic_loop.chunk_metrics`): their maxima are the one-run engine's, their
 sums (:data:`SUMMED_KEYS`) differ from numpy's pairwise sums by about 1e-15 relative and do not depend on
 the batch; a sample that diverged gets them from the one-run engine (which stops at the same tick).
-``tests/test_campaign_fast_paths.py`` compares them.
+``tests/engines/test_campaign_fast_paths.py`` compares them.
 """
 
 from __future__ import annotations

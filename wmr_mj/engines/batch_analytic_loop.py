@@ -1,7 +1,7 @@
 """The compiled loops of :mod:`wmr_mj.engines.batch_analytic`: the tick loop and the metrics of each chunk.
 
 The tick loop is :func:`wmr_mj.engines.tick_kernel.run_ticks` (every sample's law and RK4 in one numba call,
-bit for bit the one-run engine's, ``tests/test_campaign_fast_paths.py``); it returns to Python every
+bit for bit the one-run engine's, ``tests/engines/test_campaign_fast_paths.py``); it returns to Python every
 ``chunk_ticks`` ticks for the pose and the metrics of the chunk, which :func:`chunk_metrics` accumulates per
 sample in tick order. A sample that diverged is frozen: its later rows are not written, and the
 post-processing never reads them (it masks the rows after the sample's last tick). :func:`warm` loads both

@@ -8,7 +8,7 @@ enumerations and required fields; the descriptions are shortened. The optional p
 that some releases add to a few messages are left out: this project never writes them.
 
 No Python package on PyPI ships these JSON schemas (the ``foxglove-sdk`` package carries compiled
-message types and their protobuf descriptors), hence this module. ``tests/test_recording_foxglove.py``
+message types and their protobuf descriptors), hence this module. ``tests/recording/test_recording_foxglove.py``
 checks every schema here, field by field, against the protobuf descriptors of the installed
 ``foxglove-sdk`` (``foxglove.messages.<Name>.get_schema()``), so a transcription error cannot pass.
 """

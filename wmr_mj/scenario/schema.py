@@ -7,7 +7,7 @@ through a directive on the first line of a scenario file (Taplo, Even Better TOM
 
     #:schema ./scenario.schema.json
 
-The shipped copy is ``scenarios/scenario.schema.json``; ``tests/test_scenario_schema.py`` checks that
+The shipped copy is ``scenarios/scenario.schema.json``; ``tests/scenario/test_scenario_schema.py`` checks that
 it equals this function's output and that every shipped scenario validates against it.
 """
 

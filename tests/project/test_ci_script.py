@@ -1,0 +1,84 @@
+""".ci/run leaves nothing behind: it runs with stub commands (a fake ``python3 -m venv`` whose pip, wmr-mj
+and pytest only log their calls) and a private TMPDIR, which must be empty afterwards, also when a step fails."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+
+FAKE_PYTHON = """#!/usr/bin/env bash
+# fake python3: only "python3 -m venv DIR" is supported; it makes DIR/bin/{pip,wmr-mj,pytest,python} that log
+[ "$1" = "-m" ] && [ "$2" = "venv" ] || exit 97
+mkdir -p "$3/bin"
+for tool in pip wmr-mj pytest python; do
+  cat > "$3/bin/$tool" <<EOF
+#!/usr/bin/env bash
+echo "$tool \\$PWD \\$*" >> "$LOG"
+if [ "$tool" = wmr-mj ] && [ "\\$1" = run ]; then mkdir -p runs/default && touch runs/default/metrics.json; fi
+if [ -n "$FAIL_AT" ] && [ "$tool" = "$FAIL_AT" ]; then exit 1; fi
+if [ "$FAIL_AT" = "$tool-once" ] && [ ! -e "$LOG.failed" ]; then touch "$LOG.failed"; exit 1; fi
+exit 0
+EOF
+  chmod +x "$3/bin/$tool"
+done
+"""
+
+
+def _run_ci(tmp_path, fail_at=""):
+    bindir, tmpdir, log = tmp_path / "bin", tmp_path / "tmp", tmp_path / "log.txt"
+    bindir.mkdir()
+    tmpdir.mkdir()
+    (bindir / "python3").write_text(FAKE_PYTHON)
+    (bindir / "python3").chmod(0o755)
+    repo = tmp_path / "repo"   # a copy of the script in a scratch tree: the real tree is never touched
+    (repo / ".ci").mkdir(parents=True)
+    shutil.copy(REPO / ".ci" / "run", repo / ".ci" / "run")
+    env = {**os.environ, "PATH": f"{bindir}:{os.environ['PATH']}", "TMPDIR": str(tmpdir), "LOG": str(log),
+           "FAIL_AT": fail_at}
+    r = subprocess.run(["bash", str(repo / ".ci" / "run")], env=env, capture_output=True, text=True, timeout=60)
+    return r, tmpdir, log.read_text().splitlines() if log.exists() else [], repo
+
+
+@pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")
+def test_ci_runs_every_step_and_removes_its_temporary_folder(tmp_path):
+    r, tmpdir, calls, repo = _run_ci(tmp_path)
+    assert r.returncode == 0, r.stderr
+    tools = [c.split()[0] for c in calls]
+    assert tools == ["pip", "wmr-mj", "pip", "pytest", "pip", "pip", "pytest", "python"]
+    run_call = calls[1].split()
+    assert run_call[2:] == ["run"] and Path(run_call[1]).is_relative_to(tmpdir)   # the README's default run
+    # Quick start 1 and the drift step: the newest allowed versions, the fast tests
+    assert calls[0].split()[2:] == ["install", "-q", str(repo)]
+    assert calls[2].split()[2:] == ["install", "-q", f"{repo}[test]"]
+    assert calls[3].split()[2:] == ["-q", "-m", "not", "slow", "-p", "no:cacheprovider"]
+    # the README's test command: the lock with its hashes, wmr-mj without resolving anything, the whole suite
+    assert calls[4].split()[2:] == ["install", "-q", "--require-hashes", "-r", ".ci/lock.txt"]
+    assert calls[5].split()[2:] == ["install", "-q", "--no-deps", str(repo)]
+    assert calls[6].split()[2:] == []
+    assert "drift: the fast tests on the newest allowed versions ended with exit code 0" in r.stdout
+    assert [c.split()[2:] for c in calls[7:]] == [["-m", "docs.build", "all", "--check", "--quiet"]]
+    assert all(Path(c.split()[1]) == repo for c in calls[2:4] + calls[6:])     # tests and checks in the tree
+    assert sorted(p.name for p in repo.iterdir()) == [".ci"]                     # nothing written into the tree
+    assert list(tmpdir.iterdir()) == []                                          # nothing left behind
+
+
+@pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")
+def test_a_drift_failure_is_reported_and_the_locked_run_decides(tmp_path):
+    """The fake pytest fails once (the drift step): CI names it and goes on; the locked suite then passes."""
+    r, tmpdir, calls, _ = _run_ci(tmp_path, fail_at="pytest-once")
+    assert r.returncode == 0, r.stderr
+    assert "drift: the fast tests on the newest allowed versions ended with exit code 1" in r.stdout
+    assert [c.split()[0] for c in calls].count("pytest") == 2 and list(tmpdir.iterdir()) == []
+
+
+@pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")
+def test_ci_fails_on_a_failing_check_and_still_cleans_up(tmp_path):
+    r, tmpdir, calls, _ = _run_ci(tmp_path, fail_at="pytest")
+    assert r.returncode != 0 and calls[-1].startswith("pytest")
+    assert list(tmpdir.iterdir()) == []

@@ -1,0 +1,161 @@
+"""Recordings opened in the real Rerun viewer (``rerun --headless``, driven by ``rerun.experimental.ViewerClient``).
+
+Two runs are opened one after the other in one viewer, then the first again: each must show its own
+layout (its views, its engines' riding cameras, the overview framing its own path), and no view may
+report an error (an unknown target frame, a missing entity, ...). The viewer needs a graphics adapter
+(a GPU, or Mesa's software Vulkan ``lavapipe``: Debian's ``mesa-vulkan-drivers``); where none can start,
+the test is skipped with the viewer's own message. ``docs/recordings.md`` says how to run it; set
+``WMR_MJ_VIEWER_SCREENSHOTS=DIR`` to keep the screenshots it takes.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rerun as rr
+
+from servers import assert_port_closes, stop_process_group
+from wmr_mj.recording.rerun_blueprint import TIMELINE, view_names
+from wmr_mj.recording.writer import write_run_recordings
+from requirements_of_ci import skip_unless_ci_provides
+
+rx = pytest.importorskip("rerun.experimental")
+if not hasattr(rx, "ViewerClient"):  # pragma: no cover - rerun-sdk without the viewer client
+    pytest.skip("rerun.experimental.ViewerClient is missing", allow_module_level=True)
+
+STARTUP_S = 60.0
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _rerun_executable() -> str | None:
+    here = Path(sys.executable).parent / "rerun"
+    return str(here) if here.exists() else shutil.which("rerun")
+
+
+@pytest.fixture(scope="module")
+def viewer(tmp_path_factory):
+    """A headless viewer on 127.0.0.1 and a client connected to it; stopped by its process id."""
+    exe = _rerun_executable()
+    if exe is None:
+        pytest.skip("no rerun executable (it comes with rerun-sdk)")
+    port = _free_port()
+    home = tmp_path_factory.mktemp("viewer_home")
+    log = home / "viewer.log"
+    env = {**os.environ, "XDG_RUNTIME_DIR": str(home), "HOME": str(home)}
+    with open(log, "wb") as out:
+        proc = subprocess.Popen([exe, "--headless", "--bind", "127.0.0.1", "--port", str(port), "--hide-welcome-screen",
+                                 "--memory-limit", "2GB"], stdout=out, stderr=subprocess.STDOUT,
+                                stdin=subprocess.DEVNULL, env=env, cwd=home, start_new_session=True)
+    client = None
+    try:
+        deadline = time.monotonic() + STARTUP_S
+        while client is None:
+            if proc.poll() is not None:
+                tail = log.read_text(errors="replace").strip().splitlines()
+                msg = next((line for line in tail if "panicked" in line or "rror" in line), tail[-1] if tail else "")
+                skip_unless_ci_provides("vulkan", f"the Rerun viewer cannot start here (exit {proc.returncode}): "
+                                                  f"{msg[:300]}")
+            try:
+                c = rx.ViewerClient(f"rerun+http://127.0.0.1:{port}/proxy")
+                c.get_state()
+                client = c
+            except Exception:  # noqa: BLE001 - not listening yet
+                if time.monotonic() > deadline:
+                    pytest.fail(f"the Rerun viewer started but did not answer within {STARTUP_S:.0f} s")
+                time.sleep(0.5)
+        yield client
+    finally:
+        # the `rerun` entry point runs the viewer binary as its child: stop the whole process group by its id
+        stop_process_group(proc)
+        assert_port_closes(port, "the Rerun viewer")
+
+
+def _run(scenario, engines: list[str], duration_s: float, out: Path) -> Path:
+    from wmr_mj.engines import get_engine
+    from wmr_mj.engines.setup import build_closed_loop
+
+    sc = scenario.with_overrides(simulation={"duration_s": duration_s})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        setup = build_closed_loop(sc, emit_warnings=False)
+    series = {e: get_engine(e).run(setup) for e in engines}
+    out.mkdir(parents=True, exist_ok=True)
+    return Path(write_run_recordings(setup, series, out, mcap=False, rrd=True, log_rate_hz=None)["rrd"])
+
+
+@pytest.fixture(scope="module")
+def recordings(tmp_path_factory):
+    """A line on the analytic engine (3 s) and the paper circle on both engines (2 s, a real MuJoCo run)."""
+    from wmr_mj.scenario import load_scenario
+
+    pytest.importorskip("mujoco")
+    d = tmp_path_factory.mktemp("viewer_runs")
+    line = _run(load_scenario(SCENARIOS / "line.toml"), ["analytic"], 3.0, d / "line")
+    circle = _run(load_scenario(SCENARIOS / "paper_circle.toml"), ["analytic", "mujoco"], 2.0, d / "circle")
+    return {"circle": (circle, ["analytic", "mujoco"]), "line": (line, ["analytic"])}
+
+
+def _bounds(rrd: Path) -> tuple[np.ndarray, np.ndarray]:
+    """x, y range of the reference path stored in the recording (read with Rerun's reader)."""
+    for c in rr.chunk.RrdReader(rrd).stream():
+        if c.is_static and c.entity_path == "/world/reference_path":
+            pts = np.array(c.to_record_batch().column("LineStrips3D:strips").to_pylist()[0][0])
+            return pts[:, :2].min(axis=0), pts[:, :2].max(axis=0)
+    raise AssertionError("no reference path")
+
+
+def _show(viewer, rrd: Path, screenshot: Path, end_s: float):
+    """Open (or show again) ``rrd``, put the time cursor at ``end_s`` and paint; the state once the views report."""
+    viewer.open(str(rrd))
+    deadline = time.monotonic() + 30
+    while True:
+        state = viewer.get_state()
+        if state.views and not state.loading:
+            break
+        assert time.monotonic() < deadline, f"{rrd} did not load: {state}"
+        time.sleep(0.3)
+    viewer.set_time(TIMELINE, duration=end_s, play_state="paused")
+    for _ in range(2):  # the views report what failed the last time they were shown
+        viewer.save_screenshot(str(screenshot))
+    return viewer.get_state()
+
+
+@pytest.mark.slow
+def test_each_recording_opens_with_its_own_layout_and_no_view_reports_an_error(viewer, recordings, tmp_path):
+    keep = os.environ.get("WMR_MJ_VIEWER_SCREENSHOTS")
+    shots = Path(keep) if keep else tmp_path
+    shots.mkdir(parents=True, exist_ok=True)
+    # each recording shows its own layout, also when opened after another one in the same viewer
+    for k, name in enumerate(("circle", "line", "circle")):
+        rrd, engines = recordings[name]
+        [entry] = rr.chunk.RrdReader(rrd).recordings()
+        state = _show(viewer, rrd, shots / f"viewer_{k}_{name}.png", 2.0)
+        assert state.active_recording is not None and state.active_recording.endswith(entry.recording_id)
+        views = {v.name: v.origin for v in state.views}
+        assert views == view_names(engines), (name, views)
+        assert all(v.visible for v in state.views)
+        reports = {v.name: [(r.severity, r.summary) for r in v.reports] for v in state.views if v.reports}
+        errors = {n: r for n, r in reports.items() if any(s == "error" for s, _ in r)}
+        assert not errors, (name, errors)
+        assert (shots / f"viewer_{k}_{name}.png").stat().st_size > 10_000
+        # the overview frames this recording's path
+        bp = viewer.get_blueprint().blueprint
+        [view_id] = [v.view_id for v in state.views if v.name == "path (world, z up)"]
+        target = np.array(bp[f"/view/{view_id}/EyeControls3D"]["EyeControls3D"]["look_target"][:2])
+        lo, hi = _bounds(rrd)  # the centre of the area of S and its reference: within 0.5 m of the path's box
+        assert np.all(target >= lo - 0.5) and np.all(target <= hi + 0.5), (name, target, lo, hi)

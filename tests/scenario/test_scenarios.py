@@ -1,0 +1,56 @@
+"""Every scenario shipped in scenarios/ loads, designs a certified gain and runs on both engines (MuJoCo only
+for rough ground and friction patches, which the analytic engine refuses)."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wmr_mj.engines.setup import build_closed_loop
+from wmr_mj.engines import get_engine
+from wmr_mj.errors import ConfigError
+from wmr_mj.scenario.loading import load_scenario, packaged_scenario
+
+SCENARIOS = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.toml"))
+
+
+def test_the_repository_and_the_package_ship_the_same_scenarios():
+    for p in SCENARIOS:
+        assert packaged_scenario(p.stem).read_text() == p.read_text()
+
+
+#: Largest wheel-angle error max |q2 - q2_ref| [rad] over the first 2 s, the larger of the two engines, measured in
+#: the locked environment; the test's bound is 3x that (at least 1e-9 rad, for the line's rounding-level error).
+WHEEL_ERROR_MEASURED_RAD = {
+    "circle_dcmotor": 3.66e-5, "circle_heavier": 2.75e-5, "circle_latency": 1.70e-3, "circle_payload": 3.19e-6,
+    "circle_pwm": 2.80e-5, "circle_rough": 9.72e-5, "circle_slope": 1.82e-4, "circle_unequal_motors": 1.54e-3,
+    "circle_unequal_wheels": 4.64e-5, "ellipse_135v": 1.60e-4, "ellipse_ice_strip": 8.80e-5,
+    "ellipse_slippery": 1.60e-4, "lemniscate": 5.06e-6, "line": 2.0e-13, "paper_circle": 3.66e-5,
+    "paper_ellipse": 8.92e-5,
+}
+
+
+def test_every_shipped_scenario_has_a_measured_wheel_error():
+    assert sorted(WHEEL_ERROR_MEASURED_RAD) == [p.stem for p in SCENARIOS]
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_scenario_designs_and_runs_on_both_engines(path):
+    sc = load_scenario(path).with_overrides(simulation={"duration_s": 2.0})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        setup = build_closed_loop(sc)
+    assert setup.report.certificate.certified
+    mujoco_only = sc.terrain.get("rough") is not None or bool(sc.terrain.get("patches"))
+    if mujoco_only:  # rough ground, friction patches: the reduced model refuses them, naming the key
+        with pytest.raises(ConfigError, match=r"^terrain\.(rough|patches): .*use --engine mujoco$"):
+            get_engine("analytic").run(setup)
+    for engine in ("mujoco",) if mujoco_only else ("analytic", "mujoco"):
+        ts = get_engine(engine).run(setup)
+        assert ts.completed, engine
+        assert len(ts) == 4001
+        bound = max(3.0 * WHEEL_ERROR_MEASURED_RAD[path.stem], 1e-9)
+        assert np.max(np.abs(ts.q2 - ts.q2_ref)) < bound, engine

@@ -34,8 +34,14 @@ def test_pyproject_names_only_modules_that_exist():
     text = (REPO / "pyproject.toml").read_text(encoding="utf-8")
     names = set(re.findall(r"\bwmr_mj(?:\.[a-z_][a-z0-9_]*)+", text))
     assert "wmr_mj.plant.builder" in names and "wmr_mj.checks.structural" in names
+    # the data packages are folders of the tree mapped into wmr_mj when installed (wmr_mj.mjcf is mjcf/)
+    mapped = tomllib.loads(text)["tool"]["setuptools"]["package-dir"]
+    assert mapped == {"wmr_mj.scenarios": "scenarios", "wmr_mj.mjcf": "mjcf"}
     for name in names:
-        assert importlib.util.find_spec(name) is not None, name
+        if name in mapped:
+            assert (REPO / mapped[name] / "__init__.py").is_file() or (REPO / mapped[name]).is_dir(), name
+        else:
+            assert importlib.util.find_spec(name) is not None, name
 
 
 def test_numba_has_one_range():

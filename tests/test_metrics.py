@@ -92,3 +92,57 @@ def test_body_twist_of_a_turn():
     v, w = body_twist(_series(t, pose), PAPER_PARAMS)
     np.testing.assert_allclose(v[1:-1], 0.5 * np.sqrt(4 - d * d), rtol=1e-6)
     np.testing.assert_allclose(w, 0.5, rtol=1e-9)
+
+
+#: The unit each name suffix stands for (the project's naming rule: SI units in names).
+_SUFFIX_UNITS = {"_rad_s": ("rad/s", "rad s"), "_m_s": ("m s",), "_m": ("m",), "_v": ("V",), "_s": ("s",),
+                 "_rad": ("rad",), "_j": ("J",), "_a": ("A",)}
+
+
+def test_every_run_metric_field_has_the_unit_its_name_says_and_a_meaning():
+    """22 fields; the unit in each field's metadata agrees with its name's suffix (``completed`` is a flag)."""
+    import dataclasses
+
+    from wmr_mj.engines.metric_fields import RunMetrics, field_reference
+
+    ref = field_reference(RunMetrics)
+    assert len(ref) == 22 and [n for n, _, _ in ref] == [f.name for f in dataclasses.fields(RunMetrics)]
+    for name, unit, doc in ref:
+        assert len(doc) > 15, name
+        if name == "completed":
+            assert unit == ""
+            continue
+        suffix = next(s for s in _SUFFIX_UNITS if name.endswith(s))
+        assert unit in _SUFFIX_UNITS[suffix], (name, unit)
+
+
+def test_metric_key_lists_are_read_from_the_record():
+    from wmr_mj.campaign.worker import METRIC_COLUMNS
+    from wmr_mj.engines.comparison_metrics import COMPARISON_KEYS
+    from wmr_mj.engines.metric_fields import RunMetrics
+
+    assert METRIC_KEYS == ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m", "rms_dist_m", "final_dist_m",
+                           "max_abs_voltage_v", "sim_time_s", "wall_time_s")
+    assert PAPER_METRIC_KEYS == ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m")
+    assert len(COMPARISON_KEYS) == 11 and COMPARISON_KEYS[-1] == "time_at_supply_limit_s"
+    assert set(RunMetrics.keys()) - set(METRIC_COLUMNS) == {"wall_time_s", "completed"}
+    assert len(METRIC_COLUMNS) == 20
+
+
+def test_the_dict_of_a_run_is_the_record_in_field_order_and_the_peak_current_falls_back_to_the_plant_current():
+    """Without a current the two electrical fields are left out; with a plant current (-7, 2, 3, 1) A and no
+    engine current the peak is 7 A; with the engine's current (quasi-static, 0.5 A peak) that one is taken."""
+    from wmr_mj.engines.metric_fields import RunMetrics
+    from wmr_mj.engines.metrics import measure_run
+
+    t = np.array([0.0, 0.5, 1.0, 1.5])
+    pose = np.array([[-3.0, 0.0, 0.1], [0.0, 4.0, -0.3], [0.0, 0.0, 0.0], [0.6, -0.8, 0.2]])
+    ts = _series(t, pose)
+    m = run_metrics(ts, 1.0)
+    assert list(m) == [k for k in RunMetrics.keys() if k not in ("electrical_energy_j", "max_abs_current_a")]
+    assert measure_run(ts, 1.0).as_dict() == m and measure_run(ts, 1.0).max_abs_current_a is None
+    ts.info["motor_current_a"] = np.array([[-7.0, 1.0], [2.0, 0.0], [3.0, 0.0], [1.0, 0.0]])
+    assert run_metrics(ts, 1.0)["max_abs_current_a"] == 7.0
+    ts.info["extras"] = {"motor_current_a": np.full((4, 2), 0.5)}
+    m = run_metrics(ts, 1.0)
+    assert m["max_abs_current_a"] == 0.5 and list(m) == list(RunMetrics.keys())

@@ -17,14 +17,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from wmr_mj.engines.metric_fields import RunMetrics, names_in
 from wmr_mj.engines.timeseries import TimeSeries
 
 __all__ = ["comparison_metrics", "track_errors", "COMPARISON_KEYS"]
 
-#: Keys added by :func:`comparison_metrics` (units in the names).
-COMPARISON_KEYS = ("max_abs_along_track_m", "rms_along_track_m", "iae_along_track_m_s", "max_abs_cross_track_m",
-                   "rms_cross_track_m", "iae_cross_track_m_s", "rms_heading_error_rad", "iae_heading_error_rad_s",
-                   "electrical_energy_j", "time_at_supply_limit_s", "max_abs_current_a")
+#: Keys added by :func:`comparison_metrics`: the ``comparison`` fields of
+#: :class:`~wmr_mj.engines.metric_fields.RunMetrics` (units and meanings there).
+COMPARISON_KEYS = names_in(RunMetrics, "comparison")
 
 
 def track_errors(ts: TimeSeries) -> tuple[np.ndarray, np.ndarray]:

@@ -3,22 +3,29 @@ controller-comparison metrics of :mod:`wmr_mj.engines.comparison_metrics` (along
 errors, electrical energy, time at the supply limit, peak current).
 
 Errors compare the COM S with its reference *at equal time* (not the nearest point of the path).
+
+:func:`measure_run` gives the typed record :class:`~wmr_mj.engines.metric_fields.RunMetrics` (units and meanings
+in its fields); :func:`run_metrics` its ``dict`` (:meth:`~wmr_mj.engines.metric_fields.RunMetrics.as_dict`),
+which is what ``metrics.json``, ``wmr-mj run --json`` and ``Run.metrics[engine]`` hold.
 """
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from wmr_mj.engines.comparison_metrics import comparison_metrics
+from wmr_mj.engines.metric_fields import RunMetrics, names_in
 from wmr_mj.engines.timeseries import TimeSeries
 
-__all__ = ["run_metrics", "METRIC_KEYS", "PAPER_METRIC_KEYS"]
+__all__ = ["run_metrics", "measure_run", "RunMetrics", "METRIC_KEYS", "PAPER_METRIC_KEYS"]
 
-#: Keys of the metrics object (the JSON contract of ``wmr-mj run --json``).
-METRIC_KEYS = ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m", "rms_dist_m", "final_dist_m", "max_abs_voltage_v",
-               "sim_time_s", "wall_time_s")
-#: Metrics the paper prints (Section IV-A and IV-B).
-PAPER_METRIC_KEYS = ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m")
+#: Keys every metrics object holds (the JSON contract of ``wmr-mj run --json``): the ``error`` and ``time``
+#: fields of :class:`RunMetrics`.
+METRIC_KEYS = names_in(RunMetrics, "error", "time")
+#: Metrics the paper prints (Section IV-A and IV-B): the fields of :class:`RunMetrics` marked ``paper``.
+PAPER_METRIC_KEYS = tuple(f.name for f in dataclasses.fields(RunMetrics) if f.metadata.get("paper"))
 
 
 def error_metrics(ex_m: np.ndarray, ey_m: np.ndarray, voltage_v: np.ndarray) -> dict:
@@ -34,15 +41,20 @@ def error_metrics(ex_m: np.ndarray, ey_m: np.ndarray, voltage_v: np.ndarray) -> 
     }
 
 
+def measure_run(ts: TimeSeries, wall_time_s: float) -> RunMetrics:
+    """All metrics of one run; ``sim_time_s`` is the simulated time reached [s].
+
+    The peak current is the comparison metrics' (the engine's current of every hold) when the engine gave one,
+    else the plant's recorded current (``ts.info["motor_current_a"]``), else absent."""
+    cmp = comparison_metrics(ts)
+    if "max_abs_current_a" not in cmp and "motor_current_a" in ts.info:
+        cmp["max_abs_current_a"] = float(np.max(np.abs(ts.info["motor_current_a"])))
+    return RunMetrics(**error_metrics(ts.ex_m, ts.ey_m, ts.voltage), sim_time_s=float(ts.t[-1]),
+                      wall_time_s=float(wall_time_s), max_abs_wheel_rate_rad_s=float(np.max(np.abs(ts.q2dot))),
+                      max_abs_heading_error_rad=float(np.max(np.abs(ts.heading_error_rad))),
+                      completed=bool(ts.completed), **cmp)
+
+
 def run_metrics(ts: TimeSeries, wall_time_s: float) -> dict:
-    """All metrics of one run; ``sim_time_s`` is the simulated time reached [s]."""
-    m = error_metrics(ts.ex_m, ts.ey_m, ts.voltage)
-    m["sim_time_s"] = float(ts.t[-1])
-    m["wall_time_s"] = float(wall_time_s)
-    m["max_abs_wheel_rate_rad_s"] = float(np.max(np.abs(ts.q2dot)))
-    m["max_abs_heading_error_rad"] = float(np.max(np.abs(ts.heading_error_rad)))
-    if "motor_current_a" in ts.info:  # runs with a plant stressor record the motor currents
-        m["max_abs_current_a"] = float(np.max(np.abs(ts.info["motor_current_a"])))
-    m["completed"] = bool(ts.completed)
-    m.update(comparison_metrics(ts))
-    return m
+    """The metrics of :func:`measure_run` as the ``dict`` of the JSON outputs (field order, absent ones left out)."""
+    return measure_run(ts, wall_time_s).as_dict()

@@ -37,6 +37,8 @@ class KeyInfo:
         Interval of a number (``None``: unbounded, or beyond :data:`MAX_MAGNITUDE`).
     lo_open, hi_open : bool
         Whether the bound itself is excluded.
+    doc : str
+        The key's description in the schema (with its unit in brackets, ``"... [m]"``), ``""`` if it has none.
     """
 
     key: str
@@ -45,6 +47,7 @@ class KeyInfo:
     hi: float | None = None
     lo_open: bool = False
     hi_open: bool = False
+    doc: str = ""
 
     def contains(self, x: float) -> bool:
         """Whether the number ``x`` lies in the key's interval."""
@@ -103,6 +106,7 @@ def key_info(key: str, shape: str = "circle") -> KeyInfo:
     ann: Any = model
     owner, owner_loc = model, loc        # the innermost model holding the key, and the key's path in it
     skip_name = False
+    doc = ""
     for i, part in enumerate(loc):
         if skip_name:  # a name in a table of tables (mujoco.bodies.NAME): any name, checked when built
             skip_name = False
@@ -114,6 +118,7 @@ def key_info(key: str, shape: str = "circle") -> KeyInfo:
             allowed = sorted(base.model_fields) if isinstance(base, type) and issubclass(base, BaseModel) else []
             raise ConfigError(f"{key}: unknown key in [{where}]; allowed: {', '.join(allowed) or '(none)'}")
         ann = base.model_fields[part].annotation
+        doc = base.model_fields[part].description or ""
         inner, _ = _constraints(ann)
         if get_origin(inner) is dict:
             skip_name = True
@@ -122,7 +127,7 @@ def key_info(key: str, shape: str = "circle") -> KeyInfo:
         raise ConfigError(f"{key}: is a table of tables; name one entry and its key, e.g. {key}.NAME.KEY")
     kind, found = _numeric_member(ann)
     if kind == "other":
-        return KeyInfo(key, kind)
+        return KeyInfo(key, kind, doc=doc)
     b = _bounds_of(owner, owner_loc)
     if b is None or (b[0] is None and b[1] is None):
         b = _interval(found)
@@ -131,7 +136,7 @@ def key_info(key: str, shape: str = "circle") -> KeyInfo:
         lo, lo_open = -MAX_MAGNITUDE, False
     if hi is not None and hi >= MAX_MAGNITUDE:
         hi, hi_open = MAX_MAGNITUDE, False
-    return KeyInfo(key, kind, lo, hi, lo_open, hi_open)
+    return KeyInfo(key, kind, lo, hi, lo_open, hi_open, doc)
 
 
 _interval = interval_of

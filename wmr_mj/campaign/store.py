@@ -28,8 +28,8 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from wmr_mj.campaign.row_fields import factor_column, row_columns
 from wmr_mj.campaign.spec import Campaign, load_campaign
-from wmr_mj.campaign.worker import METRIC_COLUMNS
 from wmr_mj.errors import ConfigError
 from wmr_mj.output import write_json_atomic
 from wmr_mj.provenance import git_revision, package_versions
@@ -57,18 +57,12 @@ def _factor_type(f) -> pa.DataType:
 
 
 def schema_for(campaign: Campaign) -> pa.Schema:
-    """The columns of ``results.parquet``: ids and status, one per factor (named by its key), the metrics,
-    the certificate, the wall time, the error and the sample's path (for the overview)."""
-    fields = [pa.field("sample_id", pa.int64()), pa.field("engine", pa.string()), pa.field("status", pa.string())]
-    fields += [pa.field(f.key, _factor_type(f)) for f in campaign.factors]
-    fields += [pa.field(k, pa.float64()) for k in METRIC_COLUMNS]
-    fields += [pa.field("completed", pa.bool_()), pa.field("stop_reason", pa.string()),
-               pa.field("certified", pa.bool_()), pa.field("cert_max_eig", pa.float64()),
-               pa.field("zoh_spectral_radius", pa.float64()), pa.field("success", pa.bool_()),
-               pa.field("wall_time_s", pa.float64()), pa.field("robot_steps", pa.int64()),
-               pa.field("engine_path", pa.string()), pa.field("error", pa.string())]
-    fields += [pa.field(k, pa.list_(pa.float64())) for k in ("path_t_s", "path_x_m", "path_y_m", "path_dist_m")]
-    return pa.schema(fields, metadata={"wmr_mj_campaign": campaign.name, "fingerprint": campaign.fingerprint()})
+    """The columns of ``results.parquet`` (:func:`wmr_mj.campaign.row_fields.row_columns`): ids and status, one per
+    factor (named by its key), the metrics, the certificate, the wall time, the error and the sample's path (for
+    the overview); each field's unit and meaning in its metadata (``b"unit"``, ``b"doc"``)."""
+    columns = row_columns([factor_column(f, _factor_type(f)) for f in campaign.factors])
+    return pa.schema([c.arrow_field() for c in columns],
+                     metadata={"wmr_mj_campaign": campaign.name, "fingerprint": campaign.fingerprint()})
 
 
 def success_of(row: dict, campaign: Campaign) -> bool:

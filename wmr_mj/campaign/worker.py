@@ -28,13 +28,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from wmr_mj.campaign.plan import CampaignPlan, sample_setup
-from wmr_mj.engines.metrics import RunMetrics, run_metrics
+from wmr_mj.campaign.row_fields import METRIC_COLUMNS
+from wmr_mj.engines.metrics import run_metrics
 
 __all__ = ["Item", "run_items", "run_and_write", "METRIC_COLUMNS", "PATH_POINTS", "error_row", "reuse_freed_memory"]
 
-#: Metric columns of every row: the fields of :class:`~wmr_mj.engines.metric_fields.RunMetrics` but the wall time
-#: (its own column) and ``completed`` (its own column too).
-METRIC_COLUMNS = tuple(k for k in RunMetrics.keys() if k not in ("wall_time_s", "completed"))
 #: Sections of today's scenario format; anything else (the plant-realism sections to come) is part of the plant key.
 _SCENARIO_SECTIONS = ("name", "description", "robot", "model", "reference", "simulation", "design", "controller",
                       "paper", "mujoco", "recording")

@@ -1,0 +1,83 @@
+"""The columns of ``results.parquet`` from the typed row records: a written file, read back with pyarrow, carries
+every column's unit and meaning in its Arrow field metadata, and holds the columns and types of the row."""
+
+from __future__ import annotations
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from wmr_mj.campaign.row_fields import METRIC_COLUMNS
+from wmr_mj.cli import main
+
+CAMPAIGN = """
+base = "paper_circle"
+[set]
+"simulation.duration_s" = 0.2
+[campaign]
+samples = 2
+seed = 3
+engines = ["analytic"]
+[factors."mujoco.wheel_friction"]
+uniform = [0.2, 1.0]
+[factors."simulation.initial_offset_y_m"]
+normal = {mean = 0.0, sd = 0.01}
+[factors."simulation.initial_heading"]
+values = ["reference", "given"]
+"""
+
+#: The columns of a row and their Arrow types, written out by hand (factors of CAMPAIGN included).
+EXPECTED = {"sample_id": pa.int64(), "engine": pa.string(), "status": pa.string(),
+            "mujoco.wheel_friction": pa.float64(), "simulation.initial_offset_y_m": pa.float64(),
+            "simulation.initial_heading": pa.string(),
+            **{k: pa.float64() for k in (
+                "max_abs_ex_m", "max_abs_ey_m", "max_dist_m", "rms_dist_m", "final_dist_m", "max_abs_voltage_v",
+                "sim_time_s", "max_abs_wheel_rate_rad_s", "max_abs_heading_error_rad", "max_abs_along_track_m",
+                "rms_along_track_m", "iae_along_track_m_s", "max_abs_cross_track_m", "rms_cross_track_m",
+                "iae_cross_track_m_s", "rms_heading_error_rad", "iae_heading_error_rad_s", "electrical_energy_j",
+                "time_at_supply_limit_s", "max_abs_current_a")},
+            "completed": pa.bool_(), "stop_reason": pa.string(), "certified": pa.bool_(),
+            "cert_max_eig": pa.float64(), "zoh_spectral_radius": pa.float64(), "success": pa.bool_(),
+            "wall_time_s": pa.float64(), "robot_steps": pa.int64(), "engine_path": pa.string(),
+            "error": pa.string(), **{k: pa.list_(pa.float64()) for k in ("path_t_s", "path_x_m", "path_y_m",
+                                                                           "path_dist_m")}}
+#: Units of some columns, by hand.
+UNITS = {"sample_id": "1", "max_dist_m": "m", "max_abs_voltage_v": "V", "max_abs_wheel_rate_rad_s": "rad/s",
+         "iae_cross_track_m_s": "m s", "electrical_energy_j": "J", "max_abs_current_a": "A", "wall_time_s": "s",
+         "path_x_m": "m", "mujoco.wheel_friction": "", "simulation.initial_offset_y_m": "m", "completed": ""}
+
+
+def test_a_written_results_parquet_names_unit_and_meaning_of_every_column(tmp_path, capsys):
+    """40 columns; each Arrow field has ``unit`` and a non-empty ``doc``; the factor's meaning is the scenario
+    schema's description of its key."""
+    camp = tmp_path / "c.toml"
+    camp.write_text(CAMPAIGN, encoding="utf-8")
+    out = tmp_path / "o"
+    assert main(["sweep", str(camp), "--out", str(out), "--workers", "0", "--no-report", "--json"]) == 0
+    capsys.readouterr()
+    parts = sorted((out / "results.parquet").glob("part-*.parquet"))
+    assert parts
+    schema = pq.read_schema(parts[0])
+    assert len(schema) == 40 and {f.name: f.type for f in schema} == EXPECTED
+    for f in schema:
+        assert f.metadata is not None and set(f.metadata) == {b"unit", b"doc"}, f.name
+        assert len(f.metadata[b"doc"].decode()) > 10, f.name
+    units = {f.name: f.metadata[b"unit"].decode() for f in schema}
+    assert {k: units[k] for k in UNITS} == UNITS
+    docs = {f.name: f.metadata[b"doc"].decode() for f in schema}
+    assert "sliding friction coefficient of the wheel contacts" in docs["mujoco.wheel_friction"]
+    assert docs["max_dist_m"].startswith("run metric: largest distance")
+    table = pq.read_table(out / "results.parquet")
+    assert table.num_rows == 2 and set(table.column("status").to_pylist()) == {"ok"}
+    assert table.column("simulation.initial_heading").to_pylist() in (["reference", "given"], ["given", "reference"])
+
+
+def test_metric_columns_are_the_run_metrics_but_the_two_of_their_own():
+    assert len(METRIC_COLUMNS) == 20 and "wall_time_s" not in METRIC_COLUMNS and "completed" not in METRIC_COLUMNS
+
+
+def test_the_row_of_a_sample_that_could_not_run_has_every_column_but_success():
+    from wmr_mj.campaign.worker import Item, error_row
+
+    row = error_row(Item(0, "analytic", {"mujoco.wheel_friction": 0.5}), "boom")
+    names = set(EXPECTED) - {"simulation.initial_offset_y_m", "simulation.initial_heading"}
+    assert set(row) | {"success"} == names and row["max_dist_m"] != row["max_dist_m"]  # NaN metrics

@@ -18,8 +18,6 @@ from wmr_mj.league import DEFAULT_ENGINE
 
 __all__ = ["League", "league"]
 
-#: Columns of :meth:`League.to_arrow` besides the metrics.
-_ID_COLUMNS = ("scenario", "controller", "engine", "sensors", "completed", "certified")
 
 
 @dataclass
@@ -72,8 +70,11 @@ class League:
     def to_arrow(self):
         """The rows as a flat :class:`pyarrow.Table`: ``scenario``, ``controller``, ``engine``, ``sensors``,
         ``completed``, ``certified`` (the controller's certificate, null when it has none) and one column per
-        numeric metric."""
+        numeric metric; each field's unit and meaning in its metadata (``b"unit"``, ``b"doc"``)."""
         import pyarrow as pa
+
+        from wmr_mj.engines.metric_fields import RunMetrics, field_reference
+        from wmr_mj.league.row_fields import TABLE_COLUMNS
 
         keys = list(dict.fromkeys(k for r in self.rows for k, v in r["metrics"].items()
                                   if isinstance(v, (int, float)) and not isinstance(v, bool)))
@@ -85,7 +86,11 @@ class League:
         arrays = {k: pa.array(v, type=types.get(k, pa.string())) for k, v in cols.items()}
         for k in keys:
             arrays[k] = pa.array([r["metrics"].get(k) for r in self.rows], type=pa.float64())
-        return pa.table(arrays)
+        meta = {name: (unit, doc) for name, unit, doc in TABLE_COLUMNS}
+        meta.update({name: (unit, f"run metric: {doc}") for name, unit, doc in field_reference(RunMetrics)})
+        fields = [pa.field(k, a.type, metadata={b"unit": meta[k][0].encode(), b"doc": meta[k][1].encode()}
+                           if k in meta else None) for k, a in arrays.items()]
+        return pa.Table.from_arrays(list(arrays.values()), schema=pa.schema(fields))
 
     def to_pandas(self):
         """:meth:`to_arrow` as a :class:`pandas.DataFrame` (needs pandas)."""

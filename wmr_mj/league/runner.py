@@ -25,6 +25,7 @@ from wmr_mj.engines import get_engine
 from wmr_mj.engines.metrics import run_metrics
 from wmr_mj.engines.run_extras import controller_certificate
 from wmr_mj.engines.setup import build_closed_loop
+from wmr_mj.league.row_fields import LeagueRow
 from wmr_mj.output import ProgressBar, jsonable, write_json_atomic
 from wmr_mj.scenario import Scenario
 
@@ -121,8 +122,7 @@ def run_entry(entry: LeagueEntry, progress: bool = False) -> dict:
     Returns
     -------
     dict
-        ``rows`` (one per engine that ran: ``scenario``, ``description``, ``controller``, ``engine``, ``sensors``,
-        ``metrics``, ``certificate``, ``params``, ``dir``, ``stop_reason``), ``series`` (engine -> TimeSeries, named
+        ``rows`` (one per engine that ran: the dict of a :class:`~wmr_mj.league.row_fields.LeagueRow`), ``series`` (engine -> TimeSeries, named
         ``<controller>_<engine>`` for the side-by-side recording) and ``interrupted``.
     """
     sc = entry.scenario
@@ -135,11 +135,12 @@ def run_entry(entry: LeagueEntry, progress: bool = False) -> dict:
         ts = get_engine(engine).run(setup, progress=bar)
         metrics = run_metrics(ts, time.perf_counter() - t0)
         series[engine] = ts
-        rows.append({"scenario": sc.name, "description": sc.description, "controller": entry.kind, "engine": engine,
-                     "sensors": sc.sensors.get("pose", "none"), "metrics": metrics, "certificate": cert,
-                     "params": jsonable(ts.info.get("extras", {}).get("controller_params", {})),
-                     "dir": str(entry.dir) if entry.dir is not None else None,
-                     "stop_reason": str(ts.info.get("stop_reason", "") or "")})
+        rows.append(LeagueRow(
+            scenario=sc.name, description=sc.description, controller=entry.kind, engine=engine,
+            sensors=sc.sensors.get("pose", "none"), metrics=metrics, certificate=cert,
+            params=jsonable(ts.info.get("extras", {}).get("controller_params", {})),
+            dir=str(entry.dir) if entry.dir is not None else None,
+            stop_reason=str(ts.info.get("stop_reason", "") or "")).as_dict())
         if ts.info.get("stop_reason") == "interrupted":
             interrupted = True
             break

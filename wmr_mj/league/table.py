@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from wmr_mj.league.row_fields import JSON_KEYS
+
 __all__ = ["COLUMNS", "markdown_table", "league_json", "write_figures", "fmt"]
 
 #: Columns of the league table: (metric key, heading, scale to the heading's unit).
@@ -54,9 +56,8 @@ def markdown_table(rows: list[dict], scenario: str) -> str:
 
 
 def league_json(rows: list[dict]) -> dict:
-    """``{"results": [{"scenario", "controller", "engine", "sensors", "metrics", "certificate"}, ...]}``."""
-    keep = ("scenario", "description", "controller", "engine", "sensors", "metrics", "certificate", "params", "dir")
-    return {"results": [{k: r[k] for k in keep if k in r} for r in rows]}
+    """``{"results": [row, ...]}``, each row with the :data:`~wmr_mj.league.row_fields.JSON_KEYS` it has."""
+    return {"results": [{k: r[k] for k in JSON_KEYS if k in r} for r in rows]}
 
 
 def write_figures(rows: list[dict], out_dir: Path) -> list[Path]:

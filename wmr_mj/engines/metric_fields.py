@@ -37,6 +37,7 @@ def names_in(cls, *groups: str) -> tuple[str, ...]:
 
 
 _S = "of the COM S against its reference at equal time"
+_D = "of the COM S to its reference at equal time"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -50,9 +51,9 @@ class RunMetrics:
 
     max_abs_ex_m: float = quantity("m", f"largest |x error| {_S}", group="error", paper=True)
     max_abs_ey_m: float = quantity("m", f"largest |y error| {_S}", group="error", paper=True)
-    max_dist_m: float = quantity("m", f"largest distance {_S}", group="error", paper=True)
-    rms_dist_m: float = quantity("m", f"root mean square over the control ticks of the distance {_S}", group="error")
-    final_dist_m: float = quantity("m", f"distance {_S} at the last tick", group="error")
+    max_dist_m: float = quantity("m", f"largest distance {_D}", group="error", paper=True)
+    rms_dist_m: float = quantity("m", f"root mean square over the control ticks of the distance {_D}", group="error")
+    final_dist_m: float = quantity("m", f"distance {_D} at the last tick", group="error")
     max_abs_voltage_v: float = quantity("V", "largest |commanded motor voltage| of either wheel", group="error")
     sim_time_s: float = quantity("s", "simulated time reached (the run's duration unless it stopped early)",
                                  group="time")

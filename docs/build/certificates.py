@@ -251,12 +251,13 @@ def same_document(a: str, b: str, rel: float = 1e-2) -> tuple[bool, str]:
 def build(check: bool, progress=None, workers: int | None = None, out: Path = DOCUMENT) -> list:
     """Compute every number on ``workers`` processes and write the document, or (``check``) compare it with the
     file (:func:`same_document`)."""
-    from docs.build.sections import update_document
+    from docs.build.sections import checked_text, update_document, with_provenance
     from wmr_mj.checks.certificates_study import compute
 
     st = compute(quiet=progress is None, workers=workers)
     text = render(st.as_json(), st.wall_time_s)
     if not check:
-        return [update_document(out, text, check=False)]
-    ok, why = same_document(out.read_text(encoding="utf-8"), text)
+        return [update_document(out, with_provenance(text, COMMAND), check=False)]
+    ok, why = same_document(checked_text(out.read_text(encoding="utf-8")),
+                            checked_text(with_provenance(text, COMMAND)))
     return [DocResult(out, True, ok, "" if ok else why, 0 if ok else 1)]

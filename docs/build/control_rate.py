@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from docs.build.numbers import hz as _hz, ms as _ms, words as _words
-from docs.build.sections import section_text, update_copies, update_document
+from docs.build.sections import section_text, update_copies, update_document, with_provenance
 from wmr_mj.checks.control_rate_study import STABLE_WHEEL_ERROR_RAD, TABLE_HEADER, format_row, study, verdicts as summary
 
 __all__ = ["DOC_CASES", "DOC_TIMESTEPS_MS", "DOC_DURATION_S", "collect", "render", "build", "summary", "headline",
@@ -188,4 +188,5 @@ def build(check: bool, progress=None, out: Path = DOCUMENT) -> list:
     from wmr_mj.output import ProgressBar
 
     text = render(collect(ProgressBar("control-rate document", progress is not None)))
-    return [update_document(out, text, check=check), *update_copies(text, out, COMMAND, check=check)]
+    return [update_document(out, with_provenance(text, COMMAND), check=check),
+            *update_copies(text, out, COMMAND, check=check)]

@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from docs.build.numbers import fixed3 as fmt
-from docs.build.sections import section_text, update_copies, update_document
+from docs.build.sections import section_text, update_copies, update_document, with_provenance
 from wmr_mj.league.table import markdown_table
 
 __all__ = ["DOC_SCENARIOS", "league_markdown", "finding", "headline", "build", "COMMAND", "DOCUMENT"]
@@ -233,4 +233,5 @@ def build(check: bool, progress=None, workers: int | None = None, out: Path = DO
     lg = league(scenarios, controllers, "both", None, overrides=overrides, record=False, progress=progress is not None,
                 workers=workers if workers > 1 else 0)
     text = league_markdown(lg.rows, COMMAND)
-    return [update_document(out, text, check=check), *update_copies(text, out, COMMAND, check=check)]
+    return [update_document(out, with_provenance(text, COMMAND), check=check),
+            *update_copies(text, out, COMMAND, check=check)]

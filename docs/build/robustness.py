@@ -149,9 +149,9 @@ def generate(out_md: Path | None, runs: Path, workers: int, small: int | None = 
         parts.append(_section(c, d, docs_figs))
     text = "\n".join(parts)
     if out_md is not None:
-        tmp = out_md.with_name(f".{out_md.name}.partial")
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, out_md)
+        from docs.build.sections import update_document, with_provenance
+
+        update_document(out_md, with_provenance(text, COMMAND), check=False)
     return text
 
 

@@ -32,6 +32,7 @@ from pathlib import Path
 from wmr_mj.errors import ConfigError
 
 __all__ = ["DocResult", "begin_marker", "end_marker", "UNCHECKED_BEGIN", "UNCHECKED_END", "checked_text",
+           "provenance_lines", "with_provenance",
            "section_names", "read_section", "replace_sections", "update_document", "update_sections",
            "ensure_writable", "EXIT_CHECK_FAILED", "repo_readme", "update_copies", "section_text"]
 
@@ -210,6 +211,32 @@ def _read(path: Path, what: str) -> str:
         raise ConfigError(f"{what}: {path} does not exist") from None
     except (OSError, UnicodeDecodeError) as e:
         raise ConfigError(f"{what}: cannot read {path}: {e}") from None
+
+
+def provenance_lines(command: str) -> list[str]:
+    """The unchecked block that says what made a document: the command, the date, the git revision, and the
+    versions of python and every package :data:`wmr_mj.provenance.PACKAGES` names (numpy, scipy, mujoco, numba,
+    ...). Unchecked, so a later revision whose generator makes the same document still passes ``--check``."""
+    import datetime as _dt
+
+    from wmr_mj.provenance import git_revision, package_versions
+
+    rev = git_revision()
+    vers = package_versions()
+    return [UNCHECKED_BEGIN,
+            f"Made by `{command}` on {_dt.date.today().isoformat()} (git {rev.get('revision', 'unknown')[:10]}"
+            + (", dirty" if rev.get("dirty") == "true" else "") + "); "
+            + ", ".join(f"{k} {v}" for k, v in vers.items() if v != "not installed")
+            + " (the lock: `.ci/lock.txt`).",
+            UNCHECKED_END]
+
+
+def with_provenance(text: str, command: str) -> str:
+    """``text`` with its provenance block (:func:`provenance_lines`) after the title line, unless it has one."""
+    if f"{UNCHECKED_BEGIN}\nMade by " in text:
+        return text
+    title, _, rest = text.partition("\n")
+    return "\n".join([title, "", *provenance_lines(command), "", rest.lstrip("\n")])
 
 
 def update_document(path: Path, text: str, check: bool, max_diff_lines: int = 60, what: str = "--out") -> DocResult:

@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from docs.build.numbers import sig
-from docs.build.sections import section_text, update_copies, update_document
+from docs.build.sections import section_text, update_copies, update_document, with_provenance
 from wmr_mj.checks.control_rate import STABLE_WHEEL_ERROR_RAD
 from wmr_mj.checks.stress_verdicts import (BROKEN_DIST_M, TRACKING_FACTOR, delay_answer, inductance_answer,
                                            run_verdict as _verdict, stable_range as _limit_text)
@@ -262,4 +262,5 @@ def build(check: bool, progress=None, workers: int | None = None, out: Path = DO
 
     st = stress_study(progress, workers=workers)
     text = render(st.rows, st.nominal, st.agree, st.limits, st.mujoco_version)
-    return [update_document(out, text, check=check), *update_copies(text, out, COMMAND, check=check)]
+    return [update_document(out, with_provenance(text, COMMAND), check=check),
+            *update_copies(text, out, COMMAND, check=check)]

@@ -13,7 +13,7 @@ import datetime as _dt
 from pathlib import Path
 
 from docs.build.numbers import ratio_range, sci, sig, tiny
-from docs.build.sections import UNCHECKED_BEGIN, UNCHECKED_END, section_text, update_copies, update_document
+from docs.build.sections import UNCHECKED_BEGIN, UNCHECKED_END, section_text, update_copies, update_document, with_provenance
 from wmr_mj.checks.validation_claims import (certificate_verdict, claims, error_ratios, gain_verdict, reproduced,
                                              supply_verdict)
 
@@ -251,7 +251,8 @@ def build(check: bool, progress=None, out: Path = DOCUMENT, figures_dir: Path | 
         write_figures(res.series, figures_dir)
     links = figure_links(out, figures_dir) if figures_dir is not None else []
     text = render_report(res.data, out, figures_dir, links)
-    docs = [update_document(out, text, check=check), *update_copies(text, out, COMMAND, check=check)]
+    docs = [update_document(out, with_provenance(text, COMMAND), check=check),
+            *update_copies(text, out, COMMAND, check=check)]
     if not check:
         write_json_atomic(data_path(out), res.data)
     return docs

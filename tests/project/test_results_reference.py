@@ -1,21 +1,19 @@
-"""``docs/results-reference.md`` is what the typed result records give (``python docs/results_reference.py
---check``), lists every metric, campaign column and league field with its unit, and a stale file fails the check."""
+"""``docs/results-reference.md`` is what the typed result records give (``python -m docs.build results --check``),
+lists every metric, campaign column and league field with its unit, and a stale file fails the check."""
 
 from __future__ import annotations
 
-import importlib.util
 import subprocess
 import sys
 from pathlib import Path
 
+from docs.build import results as reference
+
 REPO = Path(__file__).resolve().parents[2]
-_spec = importlib.util.spec_from_file_location("results_reference", REPO / "docs" / "results_reference.py")
-reference = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(reference)
 
 
 def test_the_committed_reference_passes_its_check():
-    r = subprocess.run([sys.executable, str(REPO / "docs" / "results_reference.py"), "--check"], capture_output=True,
+    r = subprocess.run([sys.executable, "-m", "docs.build", "results", "--check", "--quiet"], capture_output=True,
                        text=True, timeout=120, cwd=REPO)
     assert r.returncode == 0, r.stderr
 
@@ -32,10 +30,10 @@ def test_the_reference_has_a_row_with_the_unit_of_every_field():
     assert r"largest \|x error\|" in text  # a bar inside a cell is escaped
 
 
-def test_a_stale_reference_fails_the_check(tmp_path, monkeypatch, capsys):
+def test_a_stale_reference_fails_the_check(tmp_path):
     stale = tmp_path / "results-reference.md"
     stale.write_text(reference.render().replace("| m |", "| mm |", 1), encoding="utf-8")
-    monkeypatch.setattr(reference, "DOC", stale)
-    assert reference.main(["--check"]) == 1 and "out of date" in capsys.readouterr().err
-    assert reference.main([]) == 0 and reference.main(["--check"]) == 0
+    [res] = reference.build(True, out=stale)
+    assert not res.up_to_date and "| mm |" in res.diff
+    assert reference.build(False, out=stale)[0].up_to_date and reference.build(True, out=stale)[0].up_to_date
     assert stale.read_text(encoding="utf-8") == reference.render()

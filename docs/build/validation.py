@@ -9,11 +9,11 @@ copied verbatim into ``README.md``.
 
 from __future__ import annotations
 
-import datetime as _dt
 from pathlib import Path
 
 from docs.build.numbers import ratio_range, sci, sig, tiny
-from docs.build.sections import UNCHECKED_BEGIN, UNCHECKED_END, section_text, update_copies, update_document, with_provenance
+from docs.build.sections import (UNCHECKED_BEGIN, UNCHECKED_END, provenance_lines, section_text, update_copies,
+                                 update_document, with_provenance)
 from wmr_mj.checks.validation_claims import (certificate_verdict, claims, error_ratios, gain_verdict, reproduced,
                                              supply_verdict)
 
@@ -90,16 +90,7 @@ def render_summary(data: dict) -> str:
 
 
 def _provenance(out_path: Path, figures_dir: Path | None) -> list[str]:
-    from wmr_mj.provenance import git_revision, package_versions
-
-    rev = git_revision()
-    vers = package_versions()
-    cmd = COMMAND
-    return [UNCHECKED_BEGIN,
-            f"Made by `{cmd}` on {_dt.date.today().isoformat()} (git {rev.get('revision', 'unknown')[:10]}"
-            + (", dirty" if rev.get("dirty") == "true" else "") + "); "
-            + ", ".join(f"{k} {v}" for k, v in vers.items() if v != "not installed") + ".",
-            UNCHECKED_END, ""]
+    return [*provenance_lines(COMMAND), ""]
 
 
 def render_report(data: dict, out_path: Path, figures_dir: Path | None, figure_links: list) -> str:

@@ -3,6 +3,8 @@ the --check mode, and the committed report against the shipped stress scenarios.
 
 from __future__ import annotations
 
+from importlib import metadata
+
 from pathlib import Path
 
 import numpy as np
@@ -81,9 +83,15 @@ def test_check_mode_compares_with_a_fresh_report(tmp_path, monkeypatch):
     monkeypatch.setattr(stress_doc, "render", lambda *a: "# report\n")
     out = tmp_path / "stress.md"
     (res,) = stress_doc.build(check=False, out=out)   # README.md is not beside it: no copy
-    assert not res.checked and out.read_text() == "# report\n"
+    # the document is the rendered text with its provenance block after the title (the versions of the run)
+    written = out.read_text()
+    assert not res.checked and written.startswith("# report\n\n<!-- unchecked -->\nMade by `python -m docs.build stress`")
+    assert f"mujoco {metadata.version('mujoco')}, numba {metadata.version('numba')}" in written
     (res,) = stress_doc.build(check=True, out=out)
     assert res.up_to_date
+    # the block is unchecked: another date, revision or version there is no difference
+    out.write_text(written.replace("Made by", "Made earlier by"))
+    assert stress_doc.build(check=True, out=out)[0].up_to_date
     out.write_text("# stale\n")
     (res,) = stress_doc.build(check=True, out=out)
     assert not res.up_to_date and "-# stale" in res.diff and out.read_text() == "# stale\n"

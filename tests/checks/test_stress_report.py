@@ -4,7 +4,6 @@ the --check mode, and the committed report against the shipped stress scenarios.
 from __future__ import annotations
 
 from importlib import metadata
-
 from pathlib import Path
 
 import numpy as np

@@ -11,9 +11,10 @@ import pytest
 from scipy import stats
 from scipy.stats import qmc
 
-from wmr_mj.campaign.keys import key_info
+from wmr_mj.campaign.keys import key_info, value_at
 from wmr_mj.campaign.spec import load_campaign
 from wmr_mj.cli import main
+from wmr_mj.scenario import load_scenario
 
 BASE = """
 base = "paper_circle"
@@ -174,3 +175,15 @@ def test_a_sample_error_names_the_sample_and_the_key(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "simulation.control_period_s: must be a whole multiple of simulation.physics_timestep_s" in err
     assert "sample 1 (simulation.control_period_s = 0.0007)" in err
+
+
+def test_value_at_reads_the_validated_scenario():
+    """A factor's nominal value: the scenario's value (the file's, an override's or the schema's default);
+    ``None`` for an optional key left out and for a key the section does not have."""
+    sc = load_scenario("paper_circle").with_overrides(recording={"log_rate_hz": 20.0})
+    assert value_at(sc, "recording.log_rate_hz") == 20.0
+    assert value_at(load_scenario("paper_circle"), "recording.log_rate_hz") == 100.0
+    assert value_at(sc, "recording.rate") is None
+    assert value_at(sc, "simulation.duration_s") == 50.0
+    assert value_at(sc, "mujoco.castor_x_m") is None
+    assert value_at(sc, "robot.r_m") == sc.robot.r_m

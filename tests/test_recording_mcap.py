@@ -228,8 +228,8 @@ def test_log_rate_from_the_cli_the_scenario_and_off_grid(circle_setup, tmp_path)
         assert np.all(np.array(t) <= np.round(k / rate * 1e9) + 1)
         assert np.all(np.array(t) > np.round(k / rate * 1e9) - setup.control_period_s * 1e9)
     sc = setup.scenario.with_overrides(recording={"log_rate_hz": 20.0})
-    assert sc.recording["log_rate_hz"] == 20.0
-    idx = log_indices(ts.t, sc.recording["log_rate_hz"])
+    assert sc.recording.log_rate_hz == 20.0
+    idx = log_indices(ts.t, sc.recording.log_rate_hz)
     assert len(idx) == 41 and idx[-1] == len(ts.t) - 1
     d = tmp_path / "from_scenario"
     d.mkdir()

@@ -11,6 +11,7 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 from wmr_mj.cli import main
 from wmr_mj.errors import ConfigError
@@ -152,11 +153,14 @@ def _same(x, y) -> bool:
 
 
 def test_loads_share_no_mutable_state():
-    """Changing one loaded scenario's tables in place (defaults included: a list, a nested table, a matrix) or
-    deriving another with ``with_overrides`` leaves a second load, and a load made afterwards, as in the file."""
+    """A table held as its validated model refuses assignment; changing one loaded scenario's other tables in
+    place (defaults included: a list, a nested table, a matrix) or deriving another with ``with_overrides``
+    leaves a second load, and a load made afterwards, as in the file."""
     a, b = load_scenario("paper_circle"), load_scenario("paper_circle")
     assert a is not b
     before = {t: copy.deepcopy(getattr(b, t)) for t in _TABLES}
+    with pytest.raises(ValidationError, match="frozen"):
+        a.recording.log_rate_hz = 1.0     # a validated table is read-only
     a.simulation["duration_s"] = 1.0
     a.raw["simulation"]["duration_s"] = 1.0
     a.plant["payload_com_m"][0] = 9.0        # the schema's default list

@@ -223,7 +223,7 @@ def _log_rate(sc: Scenario, log_rate_hz: float | None, control_period_s: float) 
     """The effective logging rate [Hz] and a note when the asked one is above the control rate."""
     key = "log_rate_hz"
     if log_rate_hz is None:
-        key, log_rate_hz = "recording.log_rate_hz", sc.recording.get("log_rate_hz", 100.0)
+        key, log_rate_hz = "recording.log_rate_hz", sc.recording.log_rate_hz
     try:
         rate = float(log_rate_hz)
     except (TypeError, ValueError):

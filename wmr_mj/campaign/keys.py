@@ -146,9 +146,12 @@ def value_at(scenario: Scenario, key: str):
     if section == "model" and rest == ["variant"]:
         return scenario.model_variant
     for part in rest:
-        if not isinstance(node, dict) or part not in node:
+        if isinstance(node, BaseModel) and part in type(node).model_fields:
+            node = getattr(node, part)
+        elif isinstance(node, dict) and part in node:
+            node = node[part]
+        else:
             return None
-        node = node[part]
     if hasattr(node, "tolist"):
         return node.tolist()
     return node

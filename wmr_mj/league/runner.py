@@ -200,10 +200,10 @@ def run_league(scenarios: list[tuple[Scenario, list[str]]], controllers: list[st
 def _write_side_by_side(path: Path, scenario: Scenario, series: list, log_rate_hz) -> None:
     """Every controller's robot of a scenario in one Rerun recording (a LogPlan per ``<controller>_<engine>``)."""
     from wmr_mj.plant.geometry import robot_geometry
-    from wmr_mj.recording.frames import DEFAULT_LOG_RATE_HZ, LogPlan
+    from wmr_mj.recording.frames import LogPlan
     from wmr_mj.recording.rerun_writer import write_rrd
 
-    rate = float(scenario.recording.get("log_rate_hz", DEFAULT_LOG_RATE_HZ) if log_rate_hz is None else log_rate_hz)
+    rate = float(scenario.recording.log_rate_hz if log_rate_hz is None else log_rate_hz)
     plans = [p for p in (LogPlan(ts, rate) for ts in series) if p.n_logged]
     if plans:
         path.parent.mkdir(parents=True, exist_ok=True)

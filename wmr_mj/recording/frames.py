@@ -31,11 +31,9 @@ from wmr_mj.model.kinematics import axle_from_com, wrap_angle
 from wmr_mj.model.params import RobotParams
 from wmr_mj.engines.timeseries import TimeSeries
 
-__all__ = ["DEFAULT_LOG_RATE_HZ", "BLOCK_ROWS", "GROUND_TRACE_Z_M", "LogFrames", "LogPlan", "log_indices",
+__all__ = ["BLOCK_ROWS", "GROUND_TRACE_Z_M", "LogFrames", "LogPlan", "log_indices",
            "frames_at", "sample", "bounds_xy", "info_arrays", "path_ticks", "yaw_quaternion", "pitch_quaternion", "finite_rows"]
 
-#: Logging rate when neither the CLI nor the scenario sets one [Hz].
-DEFAULT_LOG_RATE_HZ = 100.0
 #: Log instants per block the writers process at a time (bounds the recording's working memory).
 BLOCK_ROWS = 2048
 #: Height of the drawn paths above the ground [m] (ground traces of S; 0 would hide them in the ground).

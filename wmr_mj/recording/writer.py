@@ -16,16 +16,16 @@ from pathlib import Path
 
 from wmr_mj.engines.setup import ClosedLoopSetup
 from wmr_mj.errors import ConfigError
-from wmr_mj.recording.frames import DEFAULT_LOG_RATE_HZ, LogPlan
+from wmr_mj.recording.frames import LogPlan
 from wmr_mj.engines.timeseries import TimeSeries
 
 __all__ = ["write_run_recordings", "resolve_log_rate", "run_metadata"]
 
 
 def resolve_log_rate(setup: ClosedLoopSetup, log_rate_hz: float | None) -> float:
-    """The logging rate [Hz]: the CLI's ``--log-rate-hz``, else the scenario's ``[recording] log_rate_hz``, else 100."""
+    """The logging rate [Hz]: the CLI's ``--log-rate-hz``, else the scenario's ``[recording] log_rate_hz``."""
     if log_rate_hz is None:
-        log_rate_hz = setup.scenario.recording.get("log_rate_hz", DEFAULT_LOG_RATE_HZ)
+        log_rate_hz = setup.scenario.recording.log_rate_hz
     rate = float(log_rate_hz)
     if not (rate > 0 and rate < float("inf")):
         raise ConfigError(f"--log-rate-hz: must be a positive number, got {log_rate_hz}")

@@ -24,7 +24,7 @@ from wmr_mj.scenario.controller_checks import check_controller_and_sensors
 from wmr_mj.scenario.controller_section import absolute_file_kind
 from wmr_mj.scenario.messages import config_error
 from wmr_mj.scenario.plant_section import plant_params
-from wmr_mj.scenario.sections import SECTION_MODELS, SHAPE_MODELS, ScenarioFile
+from wmr_mj.scenario.sections import SECTION_MODELS, SHAPE_MODELS, RecordingSection, ScenarioFile
 from wmr_mj.shipped import not_shipped, shipped_dir
 
 __all__ = ["Scenario", "load_scenario", "packaged_scenario", "validate", "deep_merge", "DEFAULT_SCENARIO",
@@ -39,6 +39,8 @@ SECTIONS: dict[str, tuple[str, ...]] = {
     **{s: tuple(m.model_fields) for s, m in SECTION_MODELS.items()},
     "reference": tuple(dict.fromkeys(k for m in SHAPE_MODELS.values() for k in m.model_fields)),
 }
+#: Sections the Scenario holds as their validated models (the others as dicts).
+_TYPED = ("recording",)
 #: Keys whose values are matrices (kept as numpy arrays in the Scenario).
 _MATRICES = {"design": ("F", "Q0", "R"), "paper": ("W", "K")}
 
@@ -56,7 +58,10 @@ class Scenario:
         The file's text (recorded with every run).
     robot : RobotParams
     model_variant : str
-    reference, simulation, design, controller, paper, mujoco, recording, plant, motor, terrain, sensors : dict
+    recording : RecordingSection
+        Validated sections (frozen pydantic models; read their keys as attributes, every default
+        is the schema's).
+    reference, simulation, design, controller, paper, mujoco, plant, motor, terrain, sensors : dict
         Validated sections with defaults filled in (optional keys without a default are absent);
         matrices are numpy arrays.
     plant_params : PlantParams
@@ -77,7 +82,7 @@ class Scenario:
     controller: dict
     paper: dict
     mujoco: dict
-    recording: dict
+    recording: RecordingSection
     plant: dict = field(default_factory=dict)
     motor: dict = field(default_factory=dict)
     terrain: dict = field(default_factory=dict)
@@ -147,6 +152,7 @@ def validate(raw: dict, path: Path | None = None, text: str = "") -> Scenario:
     except ValidationError as e:
         raise _schema_error(e) from None
     sections = {s: getattr(f, s).model_dump(exclude_none=True) for s in [*SECTION_MODELS, "reference"]}
+    sections.update({s: getattr(f, s) for s in _TYPED})
     for s, keys in _MATRICES.items():
         for k in keys:
             if k in sections[s]:
@@ -159,7 +165,7 @@ def validate(raw: dict, path: Path | None = None, text: str = "") -> Scenario:
         name=f.name or (path.stem if path else "scenario"), path=path, text=text, robot=robot,
         model_variant=sections["model"]["variant"], reference=sections["reference"],
         simulation=sections["simulation"], design=sections["design"], controller=sections["controller"],
-        paper=sections["paper"], mujoco=sections["mujoco"], recording=sections["recording"],
+        paper=sections["paper"], mujoco=sections["mujoco"], recording=f.recording,
         plant=sections["plant"], motor=sections["motor"], terrain=sections["terrain"],
         plant_params=plant_params(robot, sections["plant"], sections["motor"]),
         description=f.description, raw=copy.deepcopy(raw), sensors=sections["sensors"])

@@ -101,7 +101,7 @@ def test_resolved_campaign_reproduces_itself(tmp_path):
     r = _write(tmp_path, c.resolved_text(), "resolved.toml")
     c2 = load_campaign(r)
     assert c2.points == c.points and c2.fingerprint() == c.fingerprint()
-    assert c2.nominal.simulation["duration_s"] == 1.0
+    assert c2.nominal.simulation.duration_s == 1.0
 
 
 FAC = '[factors."mujoco.wheel_friction"]\nuniform = [0.1, 1.0]\n'

@@ -109,12 +109,12 @@ def test_bounds_in_messages_are_the_enforced_ones(circle_scenario):
     """Just inside the stated interval is accepted, just outside rejected, at both ends."""
     sc = circle_scenario
     slow = {"control_period_s": 0.01, "physics_timestep_s": 0.01}
-    assert sc.with_overrides(simulation={"duration_s": 1e5, **slow}).simulation["duration_s"] == 1e5
+    assert sc.with_overrides(simulation={"duration_s": 1e5, **slow}).simulation.duration_s == 1e5
     with pytest.raises(ConfigError, match=r"\(0, 100000\]"):
         sc.with_overrides(simulation={"duration_s": 1e5 * (1 + 1e-12), **slow})
     assert sc.with_overrides(robot={"d_m": 0.0}).robot.d_m == 0.0
     assert sc.with_overrides(simulation={"control_period_s": 1e-6, "physics_timestep_s": 1e-6,
-                                         "duration_s": 1e-3}).simulation["control_period_s"] == 1e-6
+                                         "duration_s": 1e-3}).simulation.control_period_s == 1e-6
     with pytest.raises(ConfigError, match=r"control_period_s: must be in \[1e-06, 1\]"):
         sc.with_overrides(simulation={"control_period_s": 0.9e-6})
 
@@ -161,7 +161,8 @@ def test_loads_share_no_mutable_state():
     before = {t: copy.deepcopy(getattr(b, t)) for t in _TABLES}
     with pytest.raises(ValidationError, match="frozen"):
         a.recording.log_rate_hz = 1.0     # a validated table is read-only
-    a.simulation["duration_s"] = 1.0
+    with pytest.raises(ValidationError, match="frozen"):
+        a.simulation.duration_s = 1.0
     a.raw["simulation"]["duration_s"] = 1.0
     a.plant["payload_com_m"][0] = 9.0        # the schema's default list
     a.plant["robot"]["m_p_kg"] = 1.0         # the schema's default (empty) table
@@ -175,8 +176,8 @@ def test_loads_share_no_mutable_state():
         for t in _TABLES:
             assert _same(getattr(sc, t), before[t]), t
         # the file's and the schema's values
-        assert sc.simulation["duration_s"] == 50.0 and sc.raw["simulation"]["duration_s"] == 50.0
+        assert sc.simulation.duration_s == 50.0 and sc.raw["simulation"]["duration_s"] == 50.0
         assert sc.plant["payload_com_m"] == [0.166, 0.0, 0.224] and sc.plant["robot"] == {}
         np.testing.assert_array_equal(sc.design["F"], [[-17.0, 0.8], [-10.0, -12.0]])
         assert sc.paper["W"][0, 0] == 0.5546
-    assert derived.simulation["duration_s"] == 2.0 and derived.plant["payload_kg"] == 3.0
+    assert derived.simulation.duration_s == 2.0 and derived.plant["payload_kg"] == 3.0

@@ -143,7 +143,7 @@ def run_controllers(scenario: ScenarioLike | None, controllers: Iterable[str] | 
         raise ConfigError("recordings are files: give out=DIR as well", key="record")
     rate, notes = None, []
     if formats or log_rate_hz is not None:
-        rate, notes = _log_rate(sc, log_rate_hz, sc.simulation["control_period_s"])
+        rate, notes = _log_rate(sc, log_rate_hz, sc.simulation.control_period_s)
         rate, notes = (rate, notes) if formats else (None, [])
     for m in notes:  # a rate above the control rate: every tick is logged
         warnings.warn(m, WmrWarning, stacklevel=2)

@@ -358,7 +358,7 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
         raise ConfigError("figures are files: give out=DIR as well", key="figures")
     rate, rate_notes = None, []
     if formats or log_rate_hz is not None:  # a rate given is checked even when nothing is recorded
-        rate, rate_notes = _log_rate(sc, log_rate_hz, sc.simulation["control_period_s"])
+        rate, rate_notes = _log_rate(sc, log_rate_hz, sc.simulation.control_period_s)
         rate = rate if formats else None
     if "mujoco" in engines:
         from wmr_mj.engines import get_engine

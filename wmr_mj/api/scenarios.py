@@ -80,7 +80,7 @@ def load_scenario(name_or_path: str | Path | None = None, overrides: Mapping[str
     --------
     >>> import wmr_mj as wm
     >>> sc = wm.load_scenario("paper_circle", overrides={"simulation.duration_s": 5.0})
-    >>> sc.simulation["duration_s"]
+    >>> sc.simulation.duration_s
     5.0
     """
     sc = _load_file(name_or_path)

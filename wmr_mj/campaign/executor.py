@@ -41,12 +41,10 @@ _ANALYTIC_BATCH_BYTES = 256 * 2**20
 
 
 def _steps(campaign, point: dict) -> tuple[int, int]:
-    sim = {**campaign.nominal.simulation}
-    for k, v in point.items():
-        if k.startswith("simulation."):
-            sim[k.split(".", 1)[1]] = v
-    ticks = int(math.floor(sim["duration_s"] / sim["control_period_s"] + 1e-9))
-    return ticks, ticks * int(round(sim["control_period_s"] / sim["physics_timestep_s"]))
+    sim = campaign.nominal.simulation.model_copy(
+        update={k.split(".", 1)[1]: v for k, v in point.items() if k.startswith("simulation.")})
+    ticks = int(math.floor(sim.duration_s / sim.control_period_s + 1e-9))
+    return ticks, ticks * int(round(sim.control_period_s / sim.physics_timestep_s))
 
 
 def is_reference_key(key: str) -> bool:

@@ -90,7 +90,7 @@ def friction_demand(campaign) -> float:
     from wmr_mj.design import build_reference
 
     sc = campaign.nominal
-    t = np.linspace(0.0, sc.simulation["duration_s"], 20001)
+    t = np.linspace(0.0, sc.simulation.duration_s, 20001)
     s = build_reference(sc).sample(t)
     return float(np.max(np.hypot(s.v * s.phidot, np.gradient(s.v, t))) / 9.81)
 

@@ -50,7 +50,7 @@ def _reference_xy(campaign) -> np.ndarray:
     from wmr_mj.design import build_reference
 
     sc = campaign.nominal
-    T = sc.simulation["duration_s"]
+    T = sc.simulation.duration_s
     return build_reference(sc).sample(np.linspace(0.0, T, 2001)).pose[:, :2]
 
 

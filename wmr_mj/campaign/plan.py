@@ -58,6 +58,7 @@ from wmr_mj.model.plant_params import PlantParams
 from wmr_mj.model.reduced_model import ReducedModel
 from wmr_mj.scenario import Scenario
 from wmr_mj.scenario.loading import deep_merge, validate
+from wmr_mj.scenario.sections import SimulationSection
 from wmr_mj.scenario.terrain_section import gravity_vector
 
 __all__ = ["CONTROLLER_SECTIONS", "CONTROLLER_SIM_KEYS", "ControllerParts", "CampaignPlan", "controller_key",
@@ -81,7 +82,7 @@ def controller_key(scenario: Scenario) -> str:
     what = {s: getattr(scenario, s) for s in ("reference", "design", "controller", "sensors")}
     what["robot"] = dataclasses.asdict(scenario.robot)
     what["model"] = scenario.model_variant
-    what["simulation"] = {k: scenario.simulation[k] for k in CONTROLLER_SIM_KEYS}
+    what["simulation"] = {k: getattr(scenario.simulation, k) for k in CONTROLLER_SIM_KEYS}
     return json.dumps(what, sort_keys=True, default=lambda a: np.asarray(a).tolist())
 
 
@@ -142,14 +143,14 @@ def _plant_key(model) -> str:
                       sort_keys=True, default=list)
 
 
-def initial_pose(setup: ClosedLoopSetup, sim: dict) -> np.ndarray:
+def initial_pose(setup: ClosedLoopSetup, sim: SimulationSection) -> np.ndarray:
     """COM pose at t = 0 of a run with the simulation settings ``sim`` (as :func:`build_closed_loop`)."""
     ticks = setup.ticks
-    pose0 = ticks.pose[0] + np.array([sim["initial_offset_x_m"], sim["initial_offset_y_m"],
-                                      sim["initial_offset_phi_rad"]])
-    if sim.get("initial_heading") == "given":
+    pose0 = ticks.pose[0] + np.array([sim.initial_offset_x_m, sim.initial_offset_y_m,
+                                      sim.initial_offset_phi_rad])
+    if sim.initial_heading == "given":
         given0 = float(np.asarray(setup.reference.shape.given_heading(np.array([0.0])))[0])
-        pose0[2] = ticks.phi[0] + float(wrap_angle(given0 - ticks.phi[0])) + sim["initial_offset_phi_rad"]
+        pose0[2] = ticks.phi[0] + float(wrap_angle(given0 - ticks.phi[0])) + sim.initial_offset_phi_rad
     return pose0
 
 
@@ -230,7 +231,7 @@ class CampaignPlan:
             return {"certified": None, "cert_max_eig": math.nan, "zoh_spectral_radius": math.nan}
         W, K = pair
         model = plant_model(scenario)
-        key = (parts.key, _plant_key(model), scenario.simulation["control_period_s"],
+        key = (parts.key, _plant_key(model), scenario.simulation.control_period_s,
                json.dumps(initial_pose(parts.setup, scenario.simulation).tolist())
                if isinstance(model, PlantModel) and any(model.gravity_plane_mps2) else "")
         hit = self._certs.get(key)
@@ -246,7 +247,7 @@ class CampaignPlan:
             phi = phi0 + (ref.q2 - parts.setup.ticks.q2[0]) @ model.J[1]
         nom = linearise(model, t, rep.nominal.q2dot, phi)
         cert = certify(W, K, list(nom.A), list(nom.B))
-        rho = zoh_spectral_radii(nom.A, nom.B, K, scenario.simulation["control_period_s"])
+        rho = zoh_spectral_radii(nom.A, nom.B, K, scenario.simulation.control_period_s)
         out = {"certified": bool(cert.certified), "cert_max_eig": float(cert.max_eig),
                "zoh_spectral_radius": float(np.max(rho)) if len(rho) else math.nan}
         self._certs[key] = out

@@ -25,7 +25,7 @@ def _ref(campaign, n: int = 20001):
     from wmr_mj.design import build_reference
 
     sc = campaign.nominal
-    t = np.linspace(0.0, sc.simulation["duration_s"], n)
+    t = np.linspace(0.0, sc.simulation.duration_s, n)
     return sc, build_reference(sc).sample(t)
 
 

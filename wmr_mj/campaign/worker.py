@@ -111,7 +111,7 @@ def plant_of(scenario):
 
     key = json.dumps({"robot": dataclasses.asdict(scenario.robot),
                       "mujoco": {k: v for k, v in scenario.mujoco.items() if k not in LOOP_ONLY_KEYS},
-                      "dt": scenario.simulation["physics_timestep_s"],
+                      "dt": scenario.simulation.physics_timestep_s,
                       "supply": scenario.controller.get("supply_voltage_v"),
                       "other": {k: v for k, v in scenario.raw.items() if k not in _SCENARIO_SECTIONS}},
                      sort_keys=True, default=str)

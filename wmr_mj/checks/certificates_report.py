@@ -64,7 +64,7 @@ def corner_sampling(name: str, K, joint_box: dict) -> dict:
     from wmr_mj.design.robust_models import grid_models
 
     sc = load_scenario(name)
-    Tc = sc.simulation["control_period_s"]
+    Tc = sc.simulation.control_period_s
     w = design_models(sc).nominal.q2dot
     names = list(joint_box)
     rows = []

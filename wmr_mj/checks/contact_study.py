@@ -119,7 +119,7 @@ def cmd_contact_study(args) -> int:
         if args.json:
             print(json.dumps(jsonable({"scenario": sc.name, "rows": rows}), indent=2))
         else:
-            print(f"scenario {sc.name}, MuJoCo engine, {sc.simulation['duration_s']:g} s")
+            print(f"scenario {sc.name}, MuJoCo engine, {sc.simulation.duration_s:g} s")
             print(table(rows), end="")
         return 0
     path = Path(args.doc)

@@ -137,7 +137,7 @@ def study(scenario, periods_s, timesteps_s, duration_s: float = 10.0, progress=N
     return {"scenario": scenario.name, "n_points": int(len(nom.A)), "linear_limit_s": T_lin,
             "K": K.tolist(), "gamma": float(rep.design.gamma),
             "M_R_eigenvalues": sorted(float(x) for x in np.linalg.eigvalsh(0.5 * (M_R + M_R.T))),
-            "default_control_period_s": float(scenario.simulation["control_period_s"]),
+            "default_control_period_s": float(scenario.simulation.control_period_s),
             "duration_s": float(duration_s), "rows": rows}
 
 

@@ -164,7 +164,7 @@ def run_with(scenario, engine: str, duration_s: float, **sections) -> dict:
 def _fine(scenario, substeps: int = 4):
     """The scenario at physics step ``T_c / substeps`` (T_c / 4: the converged MuJoCo verdict of
     docs/control-rate.md)."""
-    tc = scenario.simulation["control_period_s"]
+    tc = scenario.simulation.control_period_s
     return scenario.with_overrides(simulation={"physics_timestep_s": tc / substeps})
 
 
@@ -186,7 +186,7 @@ def inductance_rows(scenario, taus_ms=TIME_CONSTANTS_MS, duration_s: float = 10.
     q2dot = q2dot[::POINT_STRIDE]
     plant = sc.plant_params
     R = float(np.mean(plant.R_a_ohm))
-    tc = sc.simulation["control_period_s"]
+    tc = sc.simulation.control_period_s
 
     def rho(tau_s):
         A, B = linear_error_model(plant, q2dot, tau_s * R)
@@ -208,7 +208,7 @@ def delay_rows(scenario, steps=DELAYS_STEPS, duration_s: float = 10.0) -> tuple[
     sc = _fine(scenario)
     q2dot, K = _nominal(scenario)
     A, B = linear_error_model(sc.plant_params, q2dot[::POINT_STRIDE])
-    tc = sc.simulation["control_period_s"]
+    tc = sc.simulation.control_period_s
     h = tc / 4
     sampled = sampled_models(A, B, h)
 

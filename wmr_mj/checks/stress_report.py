@@ -87,7 +87,7 @@ def q2_rates(ts):
 
 def _timing(sc) -> dict:
     sim = sc.simulation
-    return {k: sim[k] for k in ("control_period_s", "physics_timestep_s", "duration_s")}
+    return {k: getattr(sim, k) for k in ("control_period_s", "physics_timestep_s", "duration_s")}
 
 
 def stress_row(name: str, overrides: dict | None = None, duration_s: float | None = None, label: str | None = None) -> dict:

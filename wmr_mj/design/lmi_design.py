@@ -110,7 +110,7 @@ def design_models(scenario: Scenario, reference=None) -> DesignModels:
     """Nominal and check models of ``scenario`` (design model, nominal robot)."""
     ref = reference or build_reference(scenario)
     tn = nominal_times(scenario)
-    T = scenario.simulation["duration_s"]
+    T = scenario.simulation.duration_s
     tc = np.linspace(0.0, T, CHECK_DENSITY * len(tn)) if len(tn) > 1 else np.linspace(0.0, T, CHECK_DENSITY)
     model = ReducedModel(scenario.robot, scenario.design_variant)
     nom = linearise(model, tn, ref.sample(tn).q2dot)

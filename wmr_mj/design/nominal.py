@@ -15,19 +15,19 @@ __all__ = ["nominal_times", "build_reference", "control_ticks", "given_heading_c
 def nominal_times(scenario: Scenario) -> np.ndarray:
     """Nominal points: ``design.n_points`` times spread evenly over the run [s]."""
     n = scenario.design["n_points"]
-    T = scenario.simulation["duration_s"]
+    T = scenario.simulation.duration_s
     return np.linspace(0.0, T, n) if n > 1 else np.array([0.0])
 
 
 def build_reference(scenario: Scenario) -> Reference:
     """The feasible reference of a scenario."""
     shape = make_shape(scenario.reference["shape"], **scenario.shape_kwargs)
-    return Reference(shape, scenario.robot, scenario.simulation["duration_s"], scenario.reference["warmup_s"])
+    return Reference(shape, scenario.robot, scenario.simulation.duration_s, scenario.reference["warmup_s"])
 
 
 def control_ticks(scenario: Scenario) -> np.ndarray:
     """The control ticks ``t_k = k T_c``, ``k = 0 .. floor(T / T_c)`` [s]."""
-    Tc, T = scenario.simulation["control_period_s"], scenario.simulation["duration_s"]
+    Tc, T = scenario.simulation.control_period_s, scenario.simulation.duration_s
     return np.arange(int(math.floor(T / Tc + 1e-9)) + 1) * Tc
 
 

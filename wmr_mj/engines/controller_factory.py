@@ -55,7 +55,7 @@ def pose_timing(scenario: Scenario) -> tuple[int, int]:
     sen = scenario.sensors
     if sen.get("pose", "none") != "external":
         return 1, 0
-    Tc = scenario.simulation["control_period_s"]
+    Tc = scenario.simulation.control_period_s
     rate = sen.get("pose_rate_hz")
     period = 1 if rate is None else max(1, int(round(1.0 / (rate * Tc))))
     latency = int(math.ceil(sen.get("pose_latency_s", 0.0) / Tc - 1e-9))
@@ -73,7 +73,7 @@ def build_context(scenario: Scenario, ticks: ReferenceSamples, model: ReducedMod
     nom = report.nominal
     period, latency = pose_timing(scenario)
     return ControllerContext(
-        control_period_s=float(scenario.simulation["control_period_s"]),
+        control_period_s=float(scenario.simulation.control_period_s),
         supply_voltage_v=scenario.controller.get("supply_voltage_v"),
         t_s=np.ascontiguousarray(ticks.t, float), ref_pose=np.ascontiguousarray(ticks.pose, float),
         ref_twist=ticks.twist, ref_q2=ticks.q2, ref_q2dot=ticks.q2dot,

@@ -83,7 +83,7 @@ class ClosedLoopSetup:
     @property
     def physics_timestep_s(self) -> float:
         """Physics (integration) step [s], from the scenario."""
-        return self.scenario.simulation["physics_timestep_s"]
+        return self.scenario.simulation.physics_timestep_s
 
     @property
     def duration_s(self) -> float:
@@ -117,12 +117,12 @@ class ClosedLoopSetup:
     @property
     def actuation_delay_steps(self) -> int:
         """Physics steps between a commanded voltage and the motors seeing it."""
-        return int(round(self.scenario.simulation.get("actuation_delay_s", 0.0) / self.physics_timestep_s))
+        return int(round(self.scenario.simulation.actuation_delay_s / self.physics_timestep_s))
 
     @property
     def sensing_delay_steps(self) -> int:
         """Physics steps between the encoders' reading and the controller seeing it."""
-        return int(round(self.scenario.simulation.get("sensing_delay_s", 0.0) / self.physics_timestep_s))
+        return int(round(self.scenario.simulation.sensing_delay_s / self.physics_timestep_s))
 
     @property
     def voltage_resolution_v(self) -> float | None:
@@ -161,8 +161,8 @@ class ClosedLoopSetup:
         if t.get("patches"):
             terrain["patches"] = [dict(x) for x in t["patches"]]
         return {**self.plant.describe(), "terrain": terrain,
-                "actuation_delay_s": sc.simulation.get("actuation_delay_s", 0.0),
-                "sensing_delay_s": sc.simulation.get("sensing_delay_s", 0.0),
+                "actuation_delay_s": sc.simulation.actuation_delay_s,
+                "sensing_delay_s": sc.simulation.sensing_delay_s,
                 "voltage_resolution_v": self.voltage_resolution_v,
                 "design_robot_is_plant": bool(self.plant.nominal)}
 
@@ -190,12 +190,12 @@ def build_closed_loop(scenario: Scenario, emit_warnings: bool = True, kind: str 
     """Precompute the reference, the design and the controller of ``scenario`` (``kind``: another controller
     than ``[controller] kind``, e.g. for the league, or a controller class)."""
     sim = scenario.simulation
-    Tc = sim["control_period_s"]
+    Tc = sim.control_period_s
     reference = build_reference(scenario)
     ticks = reference.sample(control_ticks(scenario))
     msgs = []
     hc = given_heading_check(scenario, reference, ticks)
-    if hc is not None and not hc.agrees and sim.get("initial_heading") == "given":
+    if hc is not None and not hc.agrees and sim.initial_heading == "given":
         # a run started on the printed heading (asked for): say how far it is from the path's
         msgs.append(f"reference: the run starts on the printed heading (simulation.initial_heading = 'given'); "
                     f"{hc.message}")
@@ -205,11 +205,11 @@ def build_closed_loop(scenario: Scenario, emit_warnings: bool = True, kind: str 
     context = build_context(scenario, ticks, model, report, v_ff)
     kind = scenario.controller.get("kind", "sqs") if kind is None else kind
     controller = make_controller(scenario, context, kind)
-    pose0 = ticks.pose[0] + np.array([sim["initial_offset_x_m"], sim["initial_offset_y_m"], sim["initial_offset_phi_rad"]])
-    if sim.get("initial_heading") == "given":
+    pose0 = ticks.pose[0] + np.array([sim.initial_offset_x_m, sim.initial_offset_y_m, sim.initial_offset_phi_rad])
+    if sim.initial_heading == "given":
         # the printed heading at t = 0 instead of the feasible one (same branch: they differ by < pi/2)
         given0 = float(np.asarray(reference.shape.given_heading(np.array([0.0])))[0])
-        pose0[2] = ticks.phi[0] + float(wrap_angle(given0 - ticks.phi[0])) + sim["initial_offset_phi_rad"]
+        pose0[2] = ticks.phi[0] + float(wrap_angle(given0 - ticks.phi[0])) + sim.initial_offset_phi_rad
     if emit_warnings:
         for m in msgs:
             warnings.warn(m, stacklevel=2)

@@ -80,7 +80,7 @@ def _scenario_parts(scenario):
 
         scenario = load_scenario(None)
     plant = scenario.plant_params if scenario.plant_params is not None else PlantParams.of(scenario.robot)
-    return scenario, plant, dict(scenario.mujoco), dict(scenario.simulation), dict(scenario.controller)
+    return scenario, plant, dict(scenario.mujoco), scenario.simulation, dict(scenario.controller)
 
 
 def _body_world_inertia(m: "mujoco.MjModel", d: "mujoco.MjData", b: int, about: np.ndarray):
@@ -231,7 +231,7 @@ def build_spec(scenario=None) -> "mujoco.MjSpec":
 
     # ---- options
     opt = spec.option
-    opt.timestep = float(sim.get("physics_timestep_s", opt.timestep))
+    opt.timestep = float(sim.physics_timestep_s)
     opt.integrator = getattr(mujoco.mjtIntegrator, _INTEGRATORS[mj.get("integrator", "implicitfast")])
     opt.cone = getattr(mujoco.mjtCone, _CONES[mj.get("cone", "elliptic")])
     opt.impratio = float(mj.get("impratio", 10.0))
@@ -310,8 +310,8 @@ def build_spec(scenario=None) -> "mujoco.MjSpec":
     # ---- motors (eq. 18, or MuJoCo's dcmotor) and the encoders' sensing delay
     dt = float(spec.option.timestep)
     configure_motors(spec, plant, motor_gains(p), ctl.get("supply_voltage_v"), mj.get("current_limit_a"),
-                     _steps(sim.get("actuation_delay_s", 0.0), dt))
-    _delay_encoders(spec, _steps(sim.get("sensing_delay_s", 0.0), dt))
+                     _steps(sim.actuation_delay_s, dt))
+    _delay_encoders(spec, _steps(sim.sensing_delay_s, dt))
 
     # ---- ground: slope (gravity), rough height field or friction patches ([terrain])
     floors = build_floor(spec, scenario)

@@ -104,12 +104,12 @@ def _plant_key(scenario) -> str:
     """Everything :func:`make_plant` reads from a scenario, as canonical text."""
     sim = scenario.simulation
     return json.dumps({"robot": dataclasses.asdict(scenario.robot), "mujoco": scenario.mujoco,
-                       "dt": sim["physics_timestep_s"], "supply": scenario.controller.get("supply_voltage_v"),
+                       "dt": sim.physics_timestep_s, "supply": scenario.controller.get("supply_voltage_v"),
                        "plant": scenario.plant, "motor": scenario.motor, "terrain": scenario.terrain,
                        "plant_params": None if scenario.plant_params is None else scenario.plant_params.describe(),
-                       "delays": [sim.get("actuation_delay_s", 0.0), sim.get("sensing_delay_s", 0.0)],
+                       "delays": [sim.actuation_delay_s, sim.sensing_delay_s],
                        "reference": scenario.reference if scenario.terrain.get("rough") else None,
-                       "duration": sim["duration_s"] if scenario.terrain.get("rough") else None},
+                       "duration": sim.duration_s if scenario.terrain.get("rough") else None},
                       sort_keys=True, default=str)
 
 

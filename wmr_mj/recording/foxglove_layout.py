@@ -115,7 +115,7 @@ def _doc_text() -> str:
     from wmr_mj.scenario import load_scenario
 
     sc = load_scenario(None)
-    ref = build_reference(sc).sample(np.linspace(0.0, sc.simulation["duration_s"], 2001))
+    ref = build_reference(sc).sample(np.linspace(0.0, sc.simulation.duration_s, 2001))
     xy = np.asarray(ref.pose, float)[:, :2]
     return layout_json(["analytic"], (tuple(xy.min(axis=0) - 1.0), tuple(xy.max(axis=0) + 1.0)))
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from wmr_mj.errors import ConfigError
 from wmr_mj.scenario.plant_section import check_plant
+from wmr_mj.scenario.sections import SimulationSection
 from wmr_mj.scenario.terrain_section import check_terrain
 
 __all__ = ["check_consistency", "MAX_TICKS"]
@@ -17,29 +18,29 @@ __all__ = ["check_consistency", "MAX_TICKS"]
 MAX_TICKS = 2e7
 
 
-def _check_reference(ref: dict, sim: dict) -> None:
-    if sim["initial_heading"] == "given" and ref["given_heading"] != "paper":
+def _check_reference(ref: dict, sim: SimulationSection) -> None:
+    if sim.initial_heading == "given" and ref["given_heading"] != "paper":
         raise ConfigError("simulation.initial_heading: 'given' needs reference.given_heading = 'paper'")
     if ref["given_heading"] == "paper" and ref["shape"] not in ("circle", "ellipse"):
         raise ConfigError(f"reference.given_heading: 'paper' exists only for circle and ellipse, not {ref['shape']!r}")
 
 
-def _check_timing(sim: dict) -> None:
-    ratio = sim["control_period_s"] / sim["physics_timestep_s"]
+def _check_timing(sim: SimulationSection) -> None:
+    ratio = sim.control_period_s / sim.physics_timestep_s
     if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
         raise ConfigError(
             f"simulation.control_period_s: must be a whole multiple of simulation.physics_timestep_s "
-            f"({sim['control_period_s']} / {sim['physics_timestep_s']} = {ratio:.6g})")
+            f"({sim.control_period_s} / {sim.physics_timestep_s} = {ratio:.6g})")
     for key in ("actuation_delay_s", "sensing_delay_s"):
-        steps = sim.get(key, 0.0) / sim["physics_timestep_s"]
+        steps = getattr(sim, key) / sim.physics_timestep_s
         if abs(steps - round(steps)) > 1e-6:
             raise ConfigError(f"simulation.{key}: must be a whole multiple of simulation.physics_timestep_s "
-                              f"({sim[key]} / {sim['physics_timestep_s']} = {steps:.6g})")
-    if sim["control_period_s"] > sim["duration_s"]:
+                              f"({getattr(sim, key)} / {sim.physics_timestep_s} = {steps:.6g})")
+    if sim.control_period_s > sim.duration_s:
         raise ConfigError("simulation.control_period_s: must not exceed simulation.duration_s")
-    if sim["duration_s"] / sim["control_period_s"] > MAX_TICKS:
-        raise ConfigError(f"simulation.duration_s: {sim['duration_s']:g} s at a control period of "
-                          f"{sim['control_period_s']:g} s is more than {MAX_TICKS:g} control ticks; "
+    if sim.duration_s / sim.control_period_s > MAX_TICKS:
+        raise ConfigError(f"simulation.duration_s: {sim.duration_s:g} s at a control period of "
+                          f"{sim.control_period_s:g} s is more than {MAX_TICKS:g} control ticks; "
                           f"shorten the run or lengthen the period")
 
 
@@ -72,7 +73,7 @@ def _check_paper(pap: dict) -> None:
 
 
 def check_consistency(sections: dict) -> None:
-    """Check the validated sections (dicts, matrices as arrays) of one scenario together."""
+    """Check the validated sections (models, or dicts with matrices as arrays) of one scenario together."""
     _check_reference(sections["reference"], sections["simulation"])
     _check_timing(sections["simulation"])
     _check_design(sections["design"])

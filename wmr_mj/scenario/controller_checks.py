@@ -25,6 +25,6 @@ def check_controller_and_sensors(sections: dict) -> None:
             if key in sen:
                 raise ConfigError(f"sensors.{key}: only for pose = 'external' (pose is {sen['pose']!r})")
     rate = sen.get("pose_rate_hz")
-    if rate is not None and rate * sim["control_period_s"] > 1.0 + 1e-9:
+    if rate is not None and rate * sim.control_period_s > 1.0 + 1e-9:
         raise ConfigError(f"sensors.pose_rate_hz: must be at most the control rate "
-                          f"{1.0 / sim['control_period_s']:g} Hz, got {rate:g}")
+                          f"{1.0 / sim.control_period_s:g} Hz, got {rate:g}")

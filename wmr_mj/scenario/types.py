@@ -82,6 +82,6 @@ SolImp = Annotated[Vector(5), AfterValidator(_solimp)]
 
 class Section(BaseModel):
     """A table of a scenario file: unknown keys are errors, values are never coerced, a validated table is
-    frozen (its values are read as attributes, e.g. ``scenario.recording.log_rate_hz``)."""
+    frozen (its values are read as attributes, e.g. ``scenario.simulation.duration_s``)."""
 
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True)

@@ -55,7 +55,7 @@ scale = [0.9, 1.2]
     assert load_campaign(p).points == c.points  # same seed, same samples
     # every sample is a valid scenario carrying its values
     sc = c.sample_scenario(3)
-    assert sc.mujoco["wheel_friction"] == c.points[3]["mujoco.wheel_friction"]
+    assert sc.mujoco.wheel_friction == c.points[3]["mujoco.wheel_friction"]
     assert sc.robot.m_p_kg == c.points[3]["robot.m_p_kg"]
 
 

@@ -180,8 +180,8 @@ def test_overrides_stack_on_earlier_overrides(circle_scenario):
     sc = apply_overrides(circle_scenario, ["robot.m_p_kg=40", "mujoco.bodies.chassis.mass_kg=41"])
     sc2 = sc.with_overrides(mujoco={"castor": "swivel", "bodies": {"wheel_left": {"mass_kg": 2.0}}})
     assert sc2.robot.m_p_kg == 40.0
-    assert sc2.mujoco["castor"] == "swivel"
-    assert set(sc2.mujoco["bodies"]) == {"chassis", "wheel_left"}
+    assert sc2.mujoco.castor == "swivel"
+    assert set(sc2.mujoco.bodies) == {"chassis", "wheel_left"}
 
 
 # ------------------------------------------------------------------ signals, handlers, FIFOs, inspect --against

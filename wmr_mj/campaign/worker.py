@@ -110,7 +110,7 @@ def plant_of(scenario):
     from wmr_mj.plant import make_plant
 
     key = json.dumps({"robot": dataclasses.asdict(scenario.robot),
-                      "mujoco": {k: v for k, v in scenario.mujoco.items() if k not in LOOP_ONLY_KEYS},
+                      "mujoco": scenario.mujoco.model_dump(exclude=set(LOOP_ONLY_KEYS)),
                       "dt": scenario.simulation.physics_timestep_s,
                       "supply": scenario.controller.get("supply_voltage_v"),
                       "other": {k: v for k, v in scenario.raw.items() if k not in _SCENARIO_SECTIONS}},

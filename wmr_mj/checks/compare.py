@@ -55,7 +55,7 @@ def structural_section(sc: Scenario, n_states: int = 1000) -> dict:
     from wmr_mj.model.params import PAPER_PARAMS
     from wmr_mj.checks.structural import structural_check
 
-    ball = sc.with_overrides(mujoco={"castor": "ball"}) if sc.mujoco.get("castor", "ball") != "ball" else sc
+    ball = sc.with_overrides(mujoco={"castor": "ball"}) if sc.mujoco.castor != "ball" else sc
     model = build_model(ball)
     out = {}
     for variant in ("corrected", "paper_as_printed"):

@@ -106,11 +106,11 @@ class MujocoEngine:
             force, forces = d.actuator_force[:2], np.zeros((n + 1, 2))
             k_force = -1
         # encoder model, drawn before the run (no allocation in the loop)
-        cpr = mj.get("encoder_counts_per_rev")
-        s_q, s_w = float(mj.get("encoder_angle_noise_rad", 0.0)), float(mj.get("encoder_rate_noise_rad_s", 0.0))
+        cpr = mj.encoder_counts_per_rev
+        s_q, s_w = float(mj.encoder_angle_noise_rad), float(mj.encoder_rate_noise_rad_s)
         noisy = cpr is not None or s_q > 0 or s_w > 0
         if noisy:
-            rng = np.random.default_rng(int(mj.get("noise_seed", 0)))
+            rng = np.random.default_rng(int(mj.noise_seed))
             noise = np.zeros((n + 1, 4))
             if s_q > 0:
                 noise[:, 0:2] = rng.normal(0.0, s_q, (n + 1, 2))

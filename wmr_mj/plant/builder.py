@@ -29,7 +29,6 @@ import dataclasses
 import math
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Mapping
 
 import numpy as np
 
@@ -39,6 +38,7 @@ from wmr_mj.model.params import RobotParams
 from wmr_mj.model.plant_params import PlantParams
 from wmr_mj.plant.motors import configure_motors
 from wmr_mj.plant.terrain import FloorGeom, build_floor
+from wmr_mj.scenario.mujoco_section import MujocoSection
 
 try:
     import mujoco
@@ -80,7 +80,7 @@ def _scenario_parts(scenario):
 
         scenario = load_scenario(None)
     plant = scenario.plant_params if scenario.plant_params is not None else PlantParams.of(scenario.robot)
-    return scenario, plant, dict(scenario.mujoco), scenario.simulation, dict(scenario.controller)
+    return scenario, plant, scenario.mujoco, scenario.simulation, dict(scenario.controller)
 
 
 def _body_world_inertia(m: "mujoco.MjModel", d: "mujoco.MjData", b: int, about: np.ndarray):
@@ -147,32 +147,32 @@ def _apply_contact(geom, solref, solimp) -> None:
         geom.solimp = solimp
 
 
-def _apply_overrides(spec, mj: dict) -> None:
-    for name, vals in (mj.get("bodies") or {}).items():
+def _apply_overrides(spec, mj: MujocoSection) -> None:
+    for name, vals in (mj.bodies or {}).items():
         b = spec.body(name)
         if b is None or name == "world":
             names = ", ".join(x.name for x in spec.bodies if x.name and x.name != "world")
             raise ConfigError(f"mujoco.bodies.{name}: no body called {name!r}; bodies: {names}")
-        if "mass_kg" in vals:
-            b.mass = vals["mass_kg"]
-        if "com_m" in vals:
-            b.ipos = vals["com_m"]
-        if "inertia_kgm2" in vals:
+        if vals.mass_kg is not None:
+            b.mass = vals.mass_kg
+        if vals.com_m is not None:
+            b.ipos = vals.com_m
+        if vals.inertia_kgm2 is not None:
             b.fullinertia = [np.nan, 0, 0, 0, 0, 0]
             b.iquat = [1, 0, 0, 0]
-            b.inertia = vals["inertia_kgm2"]
-    for name, vals in (mj.get("geoms") or {}).items():
+            b.inertia = vals.inertia_kgm2
+    for name, vals in (mj.geoms or {}).items():
         g = spec.geom(name)
         if g is None:
             names = ", ".join(x.name for x in spec.geoms if x.name)
             raise ConfigError(f"mujoco.geoms.{name}: no geom called {name!r}; geoms: {names}")
-        if "friction" in vals:
-            g.friction = vals["friction"]
-        if "condim" in vals:
-            g.condim = vals["condim"]
-        if "priority" in vals:
-            g.priority = vals["priority"]
-        _apply_contact(g, vals.get("solref"), vals.get("solimp"))
+        if vals.friction is not None:
+            g.friction = vals.friction
+        if vals.condim is not None:
+            g.condim = vals.condim
+        if vals.priority is not None:
+            g.priority = vals.priority
+        _apply_contact(g, vals.solref, vals.solimp)
 
 
 @lru_cache(maxsize=1)
@@ -195,7 +195,7 @@ def check_support(scenario, xml_castor_x_m: float | None = None) -> float:
     """
     _, plant, mj, _, _ = _scenario_parts(scenario)
     p = plant.robot
-    x_c = float(mj["castor_x_m"]) if "castor_x_m" in mj else (
+    x_c = float(mj.castor_x_m) if mj.castor_x_m is not None else (
         _xml_castor_x_m() if xml_castor_x_m is None else xml_castor_x_m)
     if x_c <= p.com_ahead_of_axle_m:
         raise ConfigError(f"mujoco.castor_x_m: the castor at {x_c:.4g} m is not ahead of the robot's centre of mass "
@@ -227,19 +227,19 @@ def build_spec(scenario=None) -> "mujoco.MjSpec":
     scenario, plant, mj, sim, ctl = _scenario_parts(scenario)
     p = plant.robot                          # the plant's robot (the design robot unless [plant] says otherwise)
     spec = mujoco.MjSpec.from_file(str(mjcf_dir() / "scene.xml"))
-    castor = mj.get("castor", "ball")
+    castor = mj.castor
 
     # ---- options
     opt = spec.option
     opt.timestep = float(sim.physics_timestep_s)
-    opt.integrator = getattr(mujoco.mjtIntegrator, _INTEGRATORS[mj.get("integrator", "implicitfast")])
-    opt.cone = getattr(mujoco.mjtCone, _CONES[mj.get("cone", "elliptic")])
-    opt.impratio = float(mj.get("impratio", 10.0))
-    opt.noslip_iterations = int(mj.get("noslip_iterations", 0))
-    if "iterations" in mj:
-        opt.iterations = int(mj["iterations"])
-    if "tolerance" in mj:
-        opt.tolerance = float(mj["tolerance"])
+    opt.integrator = getattr(mujoco.mjtIntegrator, _INTEGRATORS[mj.integrator])
+    opt.cone = getattr(mujoco.mjtCone, _CONES[mj.cone])
+    opt.impratio = float(mj.impratio)
+    opt.noslip_iterations = int(mj.noslip_iterations)
+    if mj.iterations is not None:
+        opt.iterations = int(mj.iterations)
+    if mj.tolerance is not None:
+        opt.tolerance = float(mj.tolerance)
 
     # ---- geometry (paper Section IV: r, b, d, Delta)
     r, b = p.r_m, p.b_m
@@ -249,7 +249,7 @@ def build_spec(scenario=None) -> "mujoco.MjSpec":
     ch = spec.body("chassis")
     xml_r = float(ch.pos[2])                 # the XML's axle height (its r)
     ch.pos = [0.0, 0.0, r]
-    z_P = (float(mj["platform_com_height_m"]) if "platform_com_height_m" in mj
+    z_P = (float(mj.platform_com_height_m) if mj.platform_com_height_m is not None
            else float(spec.site("P").pos[2]) + xml_r)
     spec.site("S").pos = [scenario.robot.d_m, 0.0, 0.0]   # S: the design's tracked point (a point of the task)
     spec.site("P").pos = [p.platform_com_ahead_of_axle_m, 0.0, z_P - r]
@@ -260,7 +260,8 @@ def build_spec(scenario=None) -> "mujoco.MjSpec":
     plate.size = [0.5 * p.L_m, plate.size[1], plate.size[2]]
 
     # ---- wheels: m_w, I_m, I_w = body spin inertia + armature
-    I_spin = float(mj["wheel_spin_inertia_kgm2"]) if "wheel_spin_inertia_kgm2" in mj else 0.5 * p.m_w_kg * r * r
+    I_spin = (float(mj.wheel_spin_inertia_kgm2) if mj.wheel_spin_inertia_kgm2 is not None
+              else 0.5 * p.m_w_kg * r * r)
     armature = p.I_w_kgm2 - I_spin
     if armature < 0:
         raise ConfigError(f"mujoco.wheel_spin_inertia_kgm2: {I_spin:.6g} exceeds the paper's I_w = "
@@ -268,7 +269,7 @@ def build_spec(scenario=None) -> "mujoco.MjSpec":
     if 2 * p.I_m_kgm2 < I_spin:
         raise ConfigError(f"mujoco.wheel_spin_inertia_kgm2: {I_spin:.6g} kg m^2 violates the triangle inequality "
                           f"with the yaw inertia I_m = {p.I_m_kgm2:.6g} (needs I_spin <= 2 I_m)")
-    shape = mj.get("wheel_shape", "sphere")
+    shape = mj.wheel_shape
     for side, y, r_side in (("right", -b, radii[0]), ("left", b, radii[1])):
         wb = spec.body(f"wheel_{side}")
         wb.pos = [0.0, y, 0.0] if r_side == r else [0.0, y, r_side - r]
@@ -279,10 +280,10 @@ def build_spec(scenario=None) -> "mujoco.MjSpec":
         if shape == "sphere":
             g.type, g.size = mujoco.mjtGeom.mjGEOM_SPHERE, [r_side, 0, 0]
         else:
-            g.type, g.size = mujoco.mjtGeom.mjGEOM_CYLINDER, [r_side, 0.5 * float(mj.get("wheel_width_m", 0.04)), 0]
+            g.type, g.size = mujoco.mjtGeom.mjGEOM_CYLINDER, [r_side, 0.5 * float(mj.wheel_width_m), 0]
             g.quat = [math.sqrt(0.5), -math.sqrt(0.5), 0, 0]   # cylinder axis (local z) along the axle (y)
-        g.friction = [float(mj.get("wheel_friction", 1.0)), g.friction[1], g.friction[2]]
-        _apply_contact(g, mj.get("solref"), mj.get("solimp"))
+        g.friction = [float(mj.wheel_friction), g.friction[1], g.friction[2]]
+        _apply_contact(g, mj.solref, mj.solimp)
         v = spec.geom(f"wheel_{side}_visual")
         v.size = [r_side, v.size[1], 0]
 
@@ -291,12 +292,12 @@ def build_spec(scenario=None) -> "mujoco.MjSpec":
         spec.delete(spec.body("castor"))
         child = mujoco.MjSpec.from_file(str(mjcf_dir() / "castor_swivel.xml"))
         spec.attach(child, prefix="castor_", site=spec.site("castor_mount"))
-        _apply_contact(spec.geom("castor_wheel_collision"), mj.get("solref"), mj.get("solimp"))
+        _apply_contact(spec.geom("castor_wheel_collision"), mj.solref, mj.solimp)
         spec.add_sensor(name="castor_swivel_pos", type=mujoco.mjtSensor.mjSENS_JOINTPOS,
                         objtype=mujoco.mjtObj.mjOBJ_JOINT, objname="castor_swivel")
     else:
         spec.body("castor").pos = [x_c, 0.0, -r]
-        _apply_contact(spec.geom("castor_ball"), mj.get("solref"), mj.get("solimp"))
+        _apply_contact(spec.geom("castor_ball"), mj.solref, mj.solimp)
 
     # ---- platform inertial compensated for the castor bodies
     I_xml = np.array(ch.inertia, float)
@@ -309,7 +310,7 @@ def build_spec(scenario=None) -> "mujoco.MjSpec":
 
     # ---- motors (eq. 18, or MuJoCo's dcmotor) and the encoders' sensing delay
     dt = float(spec.option.timestep)
-    configure_motors(spec, plant, motor_gains(p), ctl.get("supply_voltage_v"), mj.get("current_limit_a"),
+    configure_motors(spec, plant, motor_gains(p), ctl.get("supply_voltage_v"), mj.current_limit_a,
                      _steps(sim.actuation_delay_s, dt))
     _delay_encoders(spec, _steps(sim.sensing_delay_s, dt))
 
@@ -321,10 +322,10 @@ def build_spec(scenario=None) -> "mujoco.MjSpec":
     return spec
 
 
-def friction_timeconst(mj: Mapping[str, Any], timestep_s: float) -> float:
+def friction_timeconst(mj: MujocoSection, timestep_s: float) -> float:
     """Time constant [s] of the wheels' friction rows: ``[mujoco] friction_timeconst_s`` or
     ``2 * timestep`` (the smallest MuJoCo accepts as stable)."""
-    tf = mj.get("friction_timeconst_s")
+    tf = mj.friction_timeconst_s
     return float(tf) if tf is not None else 2.0 * float(timestep_s)
 
 
@@ -359,7 +360,7 @@ def _add_payload(spec, plant: PlantParams) -> None:
                   contype=0, conaffinity=0, group=2, density=0, mass=0, rgba=[0.85, 0.55, 0.2, 1.0])
 
 
-def _rolling_pairs(spec, mj: dict, castor: str, floors: list[FloorGeom] | None = None) -> None:
+def _rolling_pairs(spec, mj: MujocoSection, castor: str, floors: list[FloorGeom] | None = None) -> None:
     """Explicit floor contacts of the rolling geoms, each with its own friction time constant.
 
     MuJoCo writes a contact's friction rows as ``J qacc = -b (J qvel)`` (``b = 2/(d_max tau)``),

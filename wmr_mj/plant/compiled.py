@@ -56,7 +56,7 @@ def make_plant(scenario) -> Plant:
     is the paper's ``r`` although soft contacts sink in. ``"geometric"`` keeps radius ``r``.
     """
     mj = scenario.mujoco
-    settle_s = float(mj.get("settle_s", 0.25))
+    settle_s = float(mj.settle_s)
     spec = build_spec(scenario)
     model = compile_spec(spec)
     st = settle(model, settle_s)
@@ -65,7 +65,7 @@ def make_plant(scenario) -> Plant:
         return _unequal_wheels(spec, model, st, plant.wheel_radius_m, mj, settle_s)
     r = scenario.robot.r_m if plant is None else plant.robot.r_m
     Rg = r
-    if mj.get("rolling_radius", "paper") == "paper" and mj.get("wheel_shape", "sphere") == "sphere":
+    if mj.rolling_radius == "paper" and mj.wheel_shape == "sphere":
         for _ in range(2):  # the penetration hardly depends on the radius: two passes agree to < 1 nm
             Rg = r + 0.5 * (Rg - st.z_m)       # sphere radius minus half its penetration = r
             for side in ("right", "left"):
@@ -82,7 +82,7 @@ def _unequal_wheels(spec, model, st, radii, mj, settle_s) -> Plant:
     (the hub of a wheel lies ``r_i - (r_R + r_L)/2`` above O1)."""
     r_mean = 0.5 * (radii[0] + radii[1])
     Rg = list(radii)
-    if mj.get("rolling_radius", "paper") == "paper" and mj.get("wheel_shape", "sphere") == "sphere":
+    if mj.rolling_radius == "paper" and mj.wheel_shape == "sphere":
         for _ in range(2):
             for i, side in enumerate(("right", "left")):
                 hub = st.z_m + (radii[i] - r_mean)
@@ -103,7 +103,7 @@ _PLANTS_MAX = 8
 def _plant_key(scenario) -> str:
     """Everything :func:`make_plant` reads from a scenario, as canonical text."""
     sim = scenario.simulation
-    return json.dumps({"robot": dataclasses.asdict(scenario.robot), "mujoco": scenario.mujoco,
+    return json.dumps({"robot": dataclasses.asdict(scenario.robot), "mujoco": scenario.mujoco.model_dump(),
                        "dt": sim.physics_timestep_s, "supply": scenario.controller.get("supply_voltage_v"),
                        "plant": scenario.plant, "motor": scenario.motor, "terrain": scenario.terrain,
                        "plant_params": None if scenario.plant_params is None else scenario.plant_params.describe(),

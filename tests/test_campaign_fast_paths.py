@@ -108,6 +108,10 @@ def test_unknown_keys_go_to_the_one_run_analytic_engine():
     raw = {**sc.raw, "simulation": {**sc.raw.get("simulation", {}), "actuation_delay_s": 0.001}}
     assert batch_analytic.unknown_keys(raw) == ["simulation.actuation_delay_s"]
     assert batch_analytic.unknown_keys(sc.raw) == []
+    # the known keys are the schema's: every [mujoco] and [robot] key, [simulation] but its delays
+    raw = {**sc.raw, "mujoco": {"settle_s": 0.1, "bodies": {}}, "robot": {"L_m": 0.5}, "description": "x",
+           "simulation": {"sensing_delay_s": 0.001, "duration_s": 1.0}, "controller": {"voltage_resolution_v": 0.1}}
+    assert batch_analytic.unknown_keys(raw) == ["simulation.sensing_delay_s", "controller.voltage_resolution_v"]
     stressed = apply_overrides(load_scenario("paper_circle"), SHORT + ["plant.payload_kg=2.0"])
     assert not batch_analytic.supports(build_closed_loop(stressed, emit_warnings=False))
 

@@ -35,6 +35,7 @@ from wmr_mj.engines.tick_kernel import run_ticks
 _I = {k: i for i, k in enumerate(ACC_KEYS)}
 from wmr_mj.engines.setup import ClosedLoopSetup
 from wmr_mj.model.kinematics import axle_from_com, twist_from_wheel_rates
+from wmr_mj.scenario import SECTIONS
 
 __all__ = ["BatchRun", "run_batch", "supports", "group_key", "bytes_per_sample", "KNOWN_KEYS", "unknown_keys",
            "tracking_law", "SUMMED_KEYS"]
@@ -47,22 +48,18 @@ SUMMED_KEYS = ("rms_along_track_m", "iae_along_track_m_s", "rms_cross_track_m", 
 #: Ticks times samples per chunk of the loop's record (small enough for the post-processing to stay in cache).
 CHUNK_ELEMENTS = 32768
 _ANY = None
-#: Keys the batch loop reproduces exactly, by section (``None``: every key of the section, which the
-#: run set-up consumes before the loop); the analytic engine ignores ``[mujoco]``.
+#: Keys of ``[simulation]`` the batch loop does not model (the one-run engine delays the signals).
+_DELAY_KEYS = {"actuation_delay_s", "sensing_delay_s"}
+#: Keys the batch loop reproduces exactly, by section, from the schema's fields (``None``: every key of
+#: the section, which the run set-up consumes before the loop); the analytic engine ignores ``[mujoco]``.
 KNOWN_KEYS = {
-    "": {"name", "description"},
-    "robot": {"b_m", "r_m", "d_m", "delta_m", "m_p_kg", "m_w_kg", "I_m_kgm2", "I_w_kgm2", "I_total_kgm2", "N",
-              "K_T_NmA", "K_b_Vs", "R_a_ohm", "L_m"},
-    "model": {"variant"},
+    "": set(SECTIONS[""]),
+    "robot": set(SECTIONS["robot"]),
+    "model": set(SECTIONS["model"]),
     "reference": _ANY, "design": _ANY, "paper": _ANY, "recording": _ANY,
-    "simulation": {"duration_s", "control_period_s", "physics_timestep_s", "initial_offset_x_m", "initial_offset_y_m",
-                   "initial_offset_phi_rad", "initial_heading"},
+    "simulation": set(SECTIONS["simulation"]) - _DELAY_KEYS,
     "controller": {"feedforward", "supply_voltage_v"},
-    "mujoco": {"castor", "castor_x_m", "platform_com_height_m", "wheel_spin_inertia_kgm2", "rolling_radius",
-               "wheel_shape", "wheel_width_m", "wheel_friction", "solref", "solimp", "friction_timeconst_s", "cone",
-               "impratio", "noslip_iterations", "iterations", "tolerance", "integrator", "current_limit_a",
-               "encoder_counts_per_rev", "encoder_angle_noise_rad", "encoder_rate_noise_rad_s", "noise_seed",
-               "settle_s", "bodies", "geoms"},
+    "mujoco": set(SECTIONS["mujoco"]),
 }
 
 

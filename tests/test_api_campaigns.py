@@ -247,14 +247,13 @@ def test_controllers_lists_what_scenarios_accept():
     for kind, info in infos.items():
         assert info.cls is SHIPPED[kind] and info.summary and set(info.descriptions) == set(info.params)
         # a scenario that names the kind without its table holds none (the controller's own defaults apply)
-        assert wm.load_scenario("paper_circle").with_overrides(controller={"kind": kind}).controller.get(kind) is None
-        assert kind not in wm.load_scenario("paper_circle", {"controller.kind": kind}).controller
+        assert wm.load_scenario("paper_circle").with_overrides(controller={"kind": kind}).controller.model_dump().get(kind) is None
         if info.params:  # the defaults listed are valid overrides, and complete a table given in part
             sc = wm.load_scenario("paper_circle", {"controller.kind": kind, **info.override_keys()})
-            assert sc.controller[kind] == info.params
+            assert getattr(sc.controller, kind).model_dump() == info.params
             key, value = next(iter(info.params.items()))
             sc = wm.load_scenario("paper_circle", {"controller.kind": kind, f"controller.{kind}.{key}": 2 * value})
-            assert sc.controller[kind] == {**info.params, key: 2 * value}
+            assert getattr(sc.controller, kind).model_dump() == {**info.params, key: 2 * value}
     assert infos["lqr"].params["max_voltage_v"] == 24.0
 
 
@@ -276,7 +275,7 @@ def test_a_controller_class_runs_as_the_same_class_named_in_the_scenario():
         by_kind = wm.run(sc.with_overrides(controller={
             "kind": f"file:{REPO / 'docs' / 'examples' / 'computed_torque.py'}:ComputedTorque", "params": params}))
         sqs = wm.run(sc)
-    assert by_class.scenario.controller["kind"] == "user_ct:ComputedTorque" and sc.controller["kind"] == "sqs"
+    assert by_class.scenario.controller.kind == "user_ct:ComputedTorque" and sc.controller.kind == "sqs"
     a, b = dict(by_class.metrics["analytic"]), dict(by_kind.metrics["analytic"])
     a.pop("wall_time_s"), b.pop("wall_time_s")
     assert a == b

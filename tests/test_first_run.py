@@ -95,7 +95,7 @@ def test_a_relative_controller_file_on_the_command_line_is_relative_to_the_worki
     # the same class from an absolute path through the API: the same run
     sc = wm.load_scenario("paper_circle", {"simulation.duration_s": 1, "design.n_points": 10,
                                            "controller.kind": "file:my_ctl.py:ComputedTorque"})
-    assert sc.controller["kind"] == f"file:{tmp_path / 'my_ctl.py'}:ComputedTorque"
+    assert sc.controller.kind == f"file:{tmp_path / 'my_ctl.py'}:ComputedTorque"
     api = wm.run(sc).metrics["analytic"]
     assert {k: v for k, v in api.items() if k != "wall_time_s"} == {
         k: v for k, v in js["metrics"].items() if k != "wall_time_s"}

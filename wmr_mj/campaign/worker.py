@@ -112,7 +112,7 @@ def plant_of(scenario):
     key = json.dumps({"robot": dataclasses.asdict(scenario.robot),
                       "mujoco": scenario.mujoco.model_dump(exclude=set(LOOP_ONLY_KEYS)),
                       "dt": scenario.simulation.physics_timestep_s,
-                      "supply": scenario.controller.get("supply_voltage_v"),
+                      "supply": scenario.controller.supply_voltage_v,
                       "other": {k: v for k, v in scenario.raw.items() if k not in _SCENARIO_SECTIONS}},
                      sort_keys=True, default=str)
     plant = _PLANTS.pop(key, None)

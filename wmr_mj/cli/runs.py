@@ -94,7 +94,7 @@ def _print_metrics_table(r, cols: list[str] | None = None) -> None:
     """The metrics beside the paper's: a column per engine of a run (or per ``cols``, ``run --controllers``)."""
     sc, w = r.scenario, max([14] + [len(h) + 2 for h in cols or []])
     if cols is None:
-        print(f"{sc.name}: model {sc.model_variant}, feedforward {sc.controller['feedforward']}")
+        print(f"{sc.name}: model {sc.model_variant}, feedforward {sc.controller.feedforward}")
     print(f"{'metric':28s}" + "".join(f"{n:>{w}s}" for n in cols or r.engines) + f"{'paper':>14s}")
     for label, _, ours, paper in r.table():
         pv = f"{paper:14.4g}" if paper is not None else f"{'-':>14s}"

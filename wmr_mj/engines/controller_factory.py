@@ -28,7 +28,7 @@ from wmr_mj.errors import ConfigError
 from wmr_mj.model.reduced_model import ReducedModel
 from wmr_mj.model.references import ReferenceSamples
 from wmr_mj.scenario import Scenario
-from wmr_mj.scenario.controller_section import kind_form
+from wmr_mj.scenario.controller_section import PARAM_SECTIONS, kind_form
 
 __all__ = ["build_context", "make_controller", "controller_class", "kind_label", "bias_polynomial", "pose_timing"]
 
@@ -74,7 +74,7 @@ def build_context(scenario: Scenario, ticks: ReferenceSamples, model: ReducedMod
     period, latency = pose_timing(scenario)
     return ControllerContext(
         control_period_s=float(scenario.simulation.control_period_s),
-        supply_voltage_v=scenario.controller.get("supply_voltage_v"),
+        supply_voltage_v=scenario.controller.supply_voltage_v,
         t_s=np.ascontiguousarray(ticks.t, float), ref_pose=np.ascontiguousarray(ticks.pose, float),
         ref_twist=ticks.twist, ref_q2=ticks.q2, ref_q2dot=ticks.q2dot,
         ref_q2ddot=ticks.q2ddot, v_ff=v_ff, M_R=np.asarray(model.M_R, float), bias_poly=bias_polynomial(model),
@@ -154,12 +154,16 @@ def controller_class(kind, scenario: Scenario) -> type:
 def make_controller(scenario: Scenario, context: ControllerContext, kind: str | type | None = None) -> Controller:
     """The controller ``kind`` (default ``[controller] kind``; a kind or a class) built on ``context`` with its
     parameters (``[controller.<kind>]`` of a shipped one, else ``[controller.params]``)."""
-    kind = scenario.controller.get("kind", "sqs") if kind is None else kind
+    kind = scenario.controller.kind if kind is None else kind
     cls = controller_class(kind, scenario)
     shipped = isinstance(kind, str) and kind in SHIPPED
     key = f"controller.{kind}" if shipped else "controller.params"
     kind = kind_label(kind)
-    params = dict(scenario.controller.get(kind) or {}) if shipped else dict(scenario.controller.get("params") or {})
+    if shipped:
+        table = getattr(scenario.controller, kind) if kind in PARAM_SECTIONS else None
+        params = table.model_dump() if table is not None else {}
+    else:
+        params = dict(scenario.controller.params or {})
     if getattr(cls, "needs_pose", False) and context.pose_source == "none":
         raise ConfigError(f"controller.kind: {kind!r} needs a pose estimate; set [sensors] pose = 'odometry' or "
                           f"'external'")

@@ -79,7 +79,7 @@ def controller_identity(setup) -> tuple[str, dict]:
     ctrl = setup.controller
     if isinstance(ctrl, TrackingController):
         return "sqs", {"K": ctrl.K.tolist()}
-    kind = getattr(setup, "controller_kind", None) or setup.scenario.controller.get("kind", "sqs")
+    kind = getattr(setup, "controller_kind", None) or setup.scenario.controller.kind
     try:
         params = dict(ctrl.params())
     except Exception:  # a user's params() that fails must not lose the run
@@ -130,7 +130,7 @@ def run_extras(setup, law: EngineLaw, q2: np.ndarray, q2dot_true: np.ndarray, vo
         if len(voltage) > 1:
             i_end[:-1] = motor_current_a(setup.plant, v_end[:-1], q2dot_true[1:])
     out["motor_current_a"], out["motor_current_end_a"] = i_start, i_end
-    vmax = setup.scenario.controller.get("supply_voltage_v")
+    vmax = setup.scenario.controller.supply_voltage_v
     if vmax is not None:
         out["supply_voltage_v"] = float(vmax)
     out["controller_kind"], out["controller_params"] = controller_identity(setup)

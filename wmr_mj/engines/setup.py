@@ -127,12 +127,12 @@ class ClosedLoopSetup:
     @property
     def voltage_resolution_v(self) -> float | None:
         """Quantum of the commanded voltage [V] (PWM resolution), or None."""
-        return self.scenario.controller.get("voltage_resolution_v")
+        return self.scenario.controller.voltage_resolution_v
 
     @property
     def supply_voltage_v(self) -> float | None:
         """The amplifier's supply [V] (``[controller] supply_voltage_v``: MuJoCo's ``ctrlrange``), or None."""
-        return self.scenario.controller.get("supply_voltage_v")
+        return self.scenario.controller.supply_voltage_v
 
     @property
     def gravity_mps2(self) -> tuple[float, float, float]:
@@ -201,9 +201,9 @@ def build_closed_loop(scenario: Scenario, emit_warnings: bool = True, kind: str 
                     f"{hc.message}")
     report = design_for(scenario, reference)
     model = ReducedModel(scenario.robot, scenario.model_variant)
-    ticks, v_ff = _in_one_block(ticks, feedforward_voltages(model, scenario.controller["feedforward"], ticks))
+    ticks, v_ff = _in_one_block(ticks, feedforward_voltages(model, scenario.controller.feedforward, ticks))
     context = build_context(scenario, ticks, model, report, v_ff)
-    kind = scenario.controller.get("kind", "sqs") if kind is None else kind
+    kind = scenario.controller.kind if kind is None else kind
     controller = make_controller(scenario, context, kind)
     pose0 = ticks.pose[0] + np.array([sim.initial_offset_x_m, sim.initial_offset_y_m, sim.initial_offset_phi_rad])
     if sim.initial_heading == "given":

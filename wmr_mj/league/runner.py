@@ -108,7 +108,7 @@ def league_entries(scenarios: list[tuple[Scenario, list[str]]], controllers: lis
     for sc, engines in scenarios:
         for kind in controllers:
             lsc = league_scenario(sc, kind)
-            controller_class(lsc.controller["kind"], lsc)  # the kind as resolved (a file: against the cwd)
+            controller_class(lsc.controller.kind, lsc)  # the kind as resolved (a file: against the cwd)
             d = None if out is None else entry_dir(Path(out), sc.name, kind)
             out_entries.append(LeagueEntry(len(out_entries), lsc, kind, tuple(engines), d,
                                            tuple(formats) if d is not None else (), log_rate_hz))

@@ -80,7 +80,7 @@ def _scenario_parts(scenario):
 
         scenario = load_scenario(None)
     plant = scenario.plant_params if scenario.plant_params is not None else PlantParams.of(scenario.robot)
-    return scenario, plant, scenario.mujoco, scenario.simulation, dict(scenario.controller)
+    return scenario, plant, scenario.mujoco, scenario.simulation, scenario.controller
 
 
 def _body_world_inertia(m: "mujoco.MjModel", d: "mujoco.MjData", b: int, about: np.ndarray):
@@ -310,7 +310,7 @@ def build_spec(scenario=None) -> "mujoco.MjSpec":
 
     # ---- motors (eq. 18, or MuJoCo's dcmotor) and the encoders' sensing delay
     dt = float(spec.option.timestep)
-    configure_motors(spec, plant, motor_gains(p), ctl.get("supply_voltage_v"), mj.current_limit_a,
+    configure_motors(spec, plant, motor_gains(p), ctl.supply_voltage_v, mj.current_limit_a,
                      _steps(sim.actuation_delay_s, dt))
     _delay_encoders(spec, _steps(sim.sensing_delay_s, dt))
 

@@ -104,7 +104,7 @@ def _plant_key(scenario) -> str:
     """Everything :func:`make_plant` reads from a scenario, as canonical text."""
     sim = scenario.simulation
     return json.dumps({"robot": dataclasses.asdict(scenario.robot), "mujoco": scenario.mujoco.model_dump(),
-                       "dt": sim.physics_timestep_s, "supply": scenario.controller.get("supply_voltage_v"),
+                       "dt": sim.physics_timestep_s, "supply": scenario.controller.supply_voltage_v,
                        "plant": scenario.plant, "motor": scenario.motor, "terrain": scenario.terrain,
                        "plant_params": None if scenario.plant_params is None else scenario.plant_params.describe(),
                        "delays": [sim.actuation_delay_s, sim.sensing_delay_s],

@@ -50,7 +50,7 @@ def run_metadata(setup: ClosedLoopSetup, engines: list[str], log_rate_hz: float)
         "physics_timestep_s": repr(float(setup.physics_timestep_s)),
         "duration_s": repr(float(setup.duration_s)),
         "model_variant": sc.model_variant,
-        "feedforward": str(sc.controller.get("feedforward", "")),
+        "feedforward": str(sc.controller.feedforward),
         "robot_params": json.dumps({k: float(v) for k, v in vars(sc.robot).items()}),
         "plant": json.dumps(setup.plant_description()),
         "controller_kind": kind,

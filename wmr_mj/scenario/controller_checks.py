@@ -16,10 +16,10 @@ __all__ = ["check_controller_and_sensors"]
 def check_controller_and_sensors(sections: dict) -> None:
     """Raise :class:`ConfigError` (one line naming the key) when ``[controller]`` and ``[sensors]`` disagree."""
     ctl, sen, sim = sections["controller"], sections["sensors"], sections["simulation"]
-    if "params" in ctl and kind_form(ctl["kind"]) == "shipped":
+    if ctl.params is not None and kind_form(ctl.kind) == "shipped":
         raise ConfigError(f"controller.params: only for a user's controller ('module.path:ClassName' or "
-                          f"'file:...:ClassName'); the parameters of {ctl['kind']!r} are keys of "
-                          f"[controller.{ctl['kind']}]")
+                          f"'file:...:ClassName'); the parameters of {ctl.kind!r} are keys of "
+                          f"[controller.{ctl.kind}]")
     if sen["pose"] != "external":
         for key in EXTERNAL_ONLY_KEYS:
             if key in sen:

@@ -25,7 +25,8 @@ from wmr_mj.scenario.controller_section import absolute_file_kind
 from wmr_mj.scenario.messages import config_error
 from wmr_mj.scenario.mujoco_section import MujocoSection
 from wmr_mj.scenario.plant_section import plant_params
-from wmr_mj.scenario.sections import SECTION_MODELS, SHAPE_MODELS, RecordingSection, ScenarioFile, SimulationSection
+from wmr_mj.scenario.sections import (SECTION_MODELS, SHAPE_MODELS, ControllerSection, RecordingSection, ScenarioFile,
+                                      SimulationSection)
 from wmr_mj.shipped import not_shipped, shipped_dir
 
 __all__ = ["Scenario", "load_scenario", "packaged_scenario", "validate", "deep_merge", "DEFAULT_SCENARIO",
@@ -41,7 +42,7 @@ SECTIONS: dict[str, tuple[str, ...]] = {
     "reference": tuple(dict.fromkeys(k for m in SHAPE_MODELS.values() for k in m.model_fields)),
 }
 #: Sections the Scenario holds as their validated models (the others as dicts).
-_TYPED = ("simulation", "mujoco", "recording")
+_TYPED = ("simulation", "controller", "mujoco", "recording")
 #: Keys whose values are matrices (kept as numpy arrays in the Scenario).
 _MATRICES = {"design": ("F", "Q0", "R"), "paper": ("W", "K")}
 
@@ -60,11 +61,12 @@ class Scenario:
     robot : RobotParams
     model_variant : str
     simulation : SimulationSection
+    controller : ControllerSection
     mujoco : MujocoSection
     recording : RecordingSection
         Validated sections (frozen pydantic models; read their keys as attributes, every default
         is the schema's).
-    reference, design, controller, paper, plant, motor, terrain, sensors : dict
+    reference, design, paper, plant, motor, terrain, sensors : dict
         Validated sections with defaults filled in (optional keys without a default are absent);
         matrices are numpy arrays.
     plant_params : PlantParams
@@ -82,7 +84,7 @@ class Scenario:
     reference: dict
     simulation: SimulationSection
     design: dict
-    controller: dict
+    controller: ControllerSection
     paper: dict
     mujoco: MujocoSection
     recording: RecordingSection
@@ -167,7 +169,7 @@ def validate(raw: dict, path: Path | None = None, text: str = "") -> Scenario:
     return Scenario(
         name=f.name or (path.stem if path else "scenario"), path=path, text=text, robot=robot,
         model_variant=sections["model"]["variant"], reference=sections["reference"],
-        simulation=f.simulation, design=sections["design"], controller=sections["controller"],
+        simulation=f.simulation, design=sections["design"], controller=f.controller,
         paper=sections["paper"], mujoco=f.mujoco, recording=f.recording,
         plant=sections["plant"], motor=sections["motor"], terrain=sections["terrain"],
         plant_params=plant_params(robot, sections["plant"], sections["motor"]),

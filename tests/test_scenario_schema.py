@@ -181,3 +181,16 @@ def test_loads_share_no_mutable_state():
         np.testing.assert_array_equal(sc.design["F"], [[-17.0, 0.8], [-10.0, -12.0]])
         assert sc.paper["W"][0, 0] == 0.5546
     assert derived.simulation.duration_s == 2.0 and derived.plant["payload_kg"] == 3.0
+
+
+def test_the_external_pose_sensors_values_in_a_run():
+    """``[sensors]``: the external sensor's optional keys are None unless given and read as 0 in a run."""
+    ext = load_scenario("paper_circle").with_overrides(sensors={"pose": "external"}).sensors
+    assert ext.pose_latency_s is None and ext.noise_seed is None
+    assert (ext.latency_s, ext.position_noise_m, ext.heading_noise_rad, ext.seed) == (0.0, 0.0, 0.0, 0)
+    given = load_scenario("paper_circle").with_overrides(sensors={
+        "pose": "external", "pose_latency_s": 0.02, "pose_position_noise_m": 0.003, "pose_heading_noise_rad": 0.01,
+        "noise_seed": 7}).sensors
+    assert (given.latency_s, given.position_noise_m, given.heading_noise_rad, given.seed) == (0.02, 0.003, 0.01, 7)
+    with pytest.raises(ConfigError, match=r"sensors.noise_seed: only for pose = 'external' \(pose is 'odometry'\)"):
+        load_scenario("paper_circle").with_overrides(sensors={"pose": "odometry", "noise_seed": 1})

@@ -164,7 +164,7 @@ class AnalyticEngine:
         form, c = model.scalar_coefficients()
         hd, g = LEVEL
         tracker = None
-        if setup.scenario.sensors.get("pose", "none") == "external":
+        if setup.scenario.sensors.pose == "external":
             tracker = PoseTracker(setup, form, c, mi)
         law = engine_law(setup, truth=(lambda s: tracker.rows[s]) if tracker is not None else None)
         voltage = law.tick
@@ -236,7 +236,7 @@ class AnalyticEngine:
         return ts
 
     def _run_stressed(self, setup: ClosedLoopSetup, model, progress: Progress | None) -> TimeSeries:
-        if setup.scenario.sensors.get("pose", "none") == "external":
+        if setup.scenario.sensors.pose == "external":
             raise ConfigError("sensors.pose: 'external' with motor electrics, delays, a voltage quantum or a slope "
                               "runs on --engine mujoco only (the analytic engine's stressed loop has no pose truth "
                               "tick by tick)")

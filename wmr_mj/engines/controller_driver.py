@@ -86,7 +86,7 @@ class PoseDriver:
     def __init__(self, controller: Controller, setup, truth: Truth | None):
         ctx = controller.context
         sen = setup.scenario.sensors
-        self.source = sen["pose"]
+        self.source = sen.pose
         self.controller = controller
         self.m = controller.measurement
         self._voltage = controller.voltage
@@ -102,9 +102,9 @@ class PoseDriver:
         self._sched = self.sample_tick.tolist()
         self._noise = None
         if self.source == "external":
-            sp, sh = float(sen.get("pose_position_noise_m", 0.0)), float(sen.get("pose_heading_noise_rad", 0.0))
+            sp, sh = float(sen.position_noise_m), float(sen.heading_noise_rad)
             if sp > 0 or sh > 0:
-                rng = np.random.default_rng(int(sen.get("noise_seed", 0)))
+                rng = np.random.default_rng(int(sen.seed))
                 noise = np.zeros((n1, 3))
                 noise[:, 0:2] = rng.normal(0.0, sp, (n1, 2)) if sp > 0 else 0.0
                 noise[:, 2] = rng.normal(0.0, sh, n1) if sh > 0 else 0.0
@@ -188,7 +188,7 @@ def engine_law(setup, truth: Truth | None = None, allow_linear: bool = True) -> 
     feedback = feedback if callable(feedback) else None
     ff = np.asarray(ctrl.feedforward_v, float)
     driver = None
-    if setup.scenario.sensors.get("pose", "none") != "none":
+    if setup.scenario.sensors.pose != "none":
         driver = PoseDriver(ctrl, setup, truth)
         tick = driver.tick
     elif getattr(ctrl, "clamps_to_supply", False):

@@ -53,12 +53,12 @@ def pose_timing(scenario: Scenario) -> tuple[int, int]:
     """``(period_ticks, latency_ticks)`` of the pose sensor: samples every ``round(f_c / f_pose)`` ticks,
     arriving ``ceil(latency / T_c)`` ticks late (1 and 0 for odometry and without a sensor)."""
     sen = scenario.sensors
-    if sen.get("pose", "none") != "external":
+    if sen.pose != "external":
         return 1, 0
     Tc = scenario.simulation.control_period_s
-    rate = sen.get("pose_rate_hz")
+    rate = sen.pose_rate_hz
     period = 1 if rate is None else max(1, int(round(1.0 / (rate * Tc))))
-    latency = int(math.ceil(sen.get("pose_latency_s", 0.0) / Tc - 1e-9))
+    latency = int(math.ceil(sen.latency_s / Tc - 1e-9))
     return period, max(0, latency)
 
 
@@ -80,7 +80,7 @@ def build_context(scenario: Scenario, ticks: ReferenceSamples, model: ReducedMod
         ref_q2ddot=ticks.q2ddot, v_ff=v_ff, M_R=np.asarray(model.M_R, float), bias_poly=bias_polynomial(model),
         nominal_t_s=np.asarray(nom.t, float), A=nom.A, B=nom.B, N1=nom.N1, N0=nom.N0,
         wheel_radius_m=float(p.r_m), half_track_m=float(p.b_m), com_offset_m=float(p.d_m),
-        pose_source=scenario.sensors.get("pose", "none"), pose_period_ticks=period, pose_latency_ticks=latency,
+        pose_source=scenario.sensors.pose, pose_period_ticks=period, pose_latency_ticks=latency,
         # the gain the scenario's design runs (SQS, or an LMI method's), and the SQS W when it certifies that gain
         design={"sqs_K": report.K, "sqs_W": report.design.W if getattr(report, "lmi", None) is None else None})
 

@@ -55,7 +55,7 @@ def kind_label(kind: str) -> str:
 def league_scenario(scenario: Scenario, kind: str) -> Scenario:
     """``scenario`` with controller ``kind``, and odometry when it has no pose sensor."""
     over: dict = {"controller": {"kind": kind}}
-    if scenario.sensors.get("pose", "none") == "none":
+    if scenario.sensors.pose == "none":
         over["sensors"] = {"pose": "odometry"}
     return scenario.with_overrides(**over)
 
@@ -136,7 +136,7 @@ def run_entry(entry: LeagueEntry, progress: bool = False) -> dict:
         metrics = run_metrics(ts, time.perf_counter() - t0)
         series[engine] = ts
         rows.append({"scenario": sc.name, "description": sc.description, "controller": entry.kind, "engine": engine,
-                     "sensors": sc.sensors.get("pose", "none"), "metrics": metrics, "certificate": cert,
+                     "sensors": sc.sensors.pose, "metrics": metrics, "certificate": cert,
                      "params": jsonable(ts.info.get("extras", {}).get("controller_params", {})),
                      "dir": str(entry.dir) if entry.dir is not None else None,
                      "stop_reason": str(ts.info.get("stop_reason", "") or "")})

@@ -27,6 +27,7 @@ from wmr_mj.scenario.mujoco_section import MujocoSection
 from wmr_mj.scenario.plant_section import plant_params
 from wmr_mj.scenario.sections import (SECTION_MODELS, SHAPE_MODELS, ControllerSection, RecordingSection, ScenarioFile,
                                       SimulationSection)
+from wmr_mj.scenario.sensors_section import SensorsSection
 from wmr_mj.shipped import not_shipped, shipped_dir
 
 __all__ = ["Scenario", "load_scenario", "packaged_scenario", "validate", "deep_merge", "DEFAULT_SCENARIO",
@@ -42,7 +43,7 @@ SECTIONS: dict[str, tuple[str, ...]] = {
     "reference": tuple(dict.fromkeys(k for m in SHAPE_MODELS.values() for k in m.model_fields)),
 }
 #: Sections the Scenario holds as their validated models (the others as dicts).
-_TYPED = ("simulation", "controller", "mujoco", "recording")
+_TYPED = ("simulation", "controller", "mujoco", "recording", "sensors")
 #: Keys whose values are matrices (kept as numpy arrays in the Scenario).
 _MATRICES = {"design": ("F", "Q0", "R"), "paper": ("W", "K")}
 
@@ -64,9 +65,10 @@ class Scenario:
     controller : ControllerSection
     mujoco : MujocoSection
     recording : RecordingSection
+    sensors : SensorsSection
         Validated sections (frozen pydantic models; read their keys as attributes, every default
         is the schema's).
-    reference, design, paper, plant, motor, terrain, sensors : dict
+    reference, design, paper, plant, motor, terrain : dict
         Validated sections with defaults filled in (optional keys without a default are absent);
         matrices are numpy arrays.
     plant_params : PlantParams
@@ -94,7 +96,7 @@ class Scenario:
     plant_params: PlantParams | None = None
     description: str = ""
     raw: dict = field(default_factory=dict, repr=False)
-    sensors: dict = field(default_factory=lambda: {"pose": "none"})
+    sensors: SensorsSection = field(default_factory=SensorsSection)
 
     @property
     def design_variant(self) -> str:
@@ -173,7 +175,7 @@ def validate(raw: dict, path: Path | None = None, text: str = "") -> Scenario:
         paper=sections["paper"], mujoco=f.mujoco, recording=f.recording,
         plant=sections["plant"], motor=sections["motor"], terrain=sections["terrain"],
         plant_params=plant_params(robot, sections["plant"], sections["motor"]),
-        description=f.description, raw=copy.deepcopy(raw), sensors=sections["sensors"])
+        description=f.description, raw=copy.deepcopy(raw), sensors=f.sensors)
 
 
 def packaged_scenario(name: str) -> Path:

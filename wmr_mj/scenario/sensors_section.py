@@ -37,3 +37,25 @@ class SensorsSection(Section):
     pose_heading_noise_rad: NonNeg | None = Field(None, description="std of Gaussian noise on the heading of an "
                                                   "external pose sample [rad]; default 0")
     noise_seed: Int | None = Field(None, description="seed of the external pose noise; default 0")
+
+    # the external sensor's keys are absent (None) unless given, so that giving one without pose = 'external'
+    # is an error; these are their values in a run
+    @property
+    def latency_s(self) -> float:
+        """Age of an external pose sample when it arrives [s]: ``pose_latency_s``, else 0."""
+        return 0.0 if self.pose_latency_s is None else self.pose_latency_s
+
+    @property
+    def position_noise_m(self) -> float:
+        """Std of the noise on x and y of an external pose sample [m]: ``pose_position_noise_m``, else 0."""
+        return 0.0 if self.pose_position_noise_m is None else self.pose_position_noise_m
+
+    @property
+    def heading_noise_rad(self) -> float:
+        """Std of the noise on the heading of an external pose sample [rad]: ``pose_heading_noise_rad``, else 0."""
+        return 0.0 if self.pose_heading_noise_rad is None else self.pose_heading_noise_rad
+
+    @property
+    def seed(self) -> int:
+        """Seed of the external pose noise: ``noise_seed``, else 0."""
+        return 0 if self.noise_seed is None else self.noise_seed

@@ -36,7 +36,7 @@ def _static(path, entity):
 def test_height_field_is_drawn_where_the_robot_rolls(rough_run):
     sc = load_scenario("circle_rough")
     drawing = terrain_drawing(sc)
-    amp = sc.terrain["rough"]["amplitude_m"]
+    amp = sc.terrain.rough.amplitude_m
     assert drawing.vertices.shape[1] == 3 and np.max(np.abs(drawing.vertices[:, 2])) <= amp * (1 + 1e-6)
     assert np.ptp(drawing.vertices[:, 2]) > amp                  # bumps and dips
     # the drawn grid covers the reference circle (radius 5 m about the origin)

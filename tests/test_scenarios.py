@@ -44,7 +44,7 @@ def test_scenario_designs_and_runs_on_both_engines(path):
         warnings.simplefilter("ignore")
         setup = build_closed_loop(sc)
     assert setup.report.certificate.certified
-    mujoco_only = sc.terrain.get("rough") is not None or bool(sc.terrain.get("patches"))
+    mujoco_only = sc.terrain.rough is not None or bool(sc.terrain.patches)
     if mujoco_only:  # rough ground, friction patches: the reduced model refuses them, naming the key
         with pytest.raises(ConfigError, match=r"^terrain\.(rough|patches): .*use --engine mujoco$"):
             get_engine("analytic").run(setup)

@@ -310,16 +310,16 @@ def test_rough_ground_is_the_generated_field():
     from wmr_mj.plant.terrain import path_box, rough_heights
 
     sc = load_scenario("circle_rough")
-    rough = sc.terrain["rough"]
+    rough = sc.terrain.rough
     m = build_model(sc)
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     lo, hi, start = path_box(sc)
     lo, hi = np.minimum(lo, 0), np.maximum(hi, 0)
     center, half = 0.5 * (lo + hi), float(np.max(hi - lo)) / 2 + 2
-    res = min(rough["wavelength_m"] / 8, 0.05)
+    res = min(rough.wavelength_m / 8, 0.05)
     h = rough_heights(rough, center, half, res, [start, (0.0, 0.0)])
-    assert np.max(np.abs(h)) <= rough["amplitude_m"] + 1e-15 and np.max(np.abs(h)) > 0.5 * rough["amplitude_m"]
+    assert np.max(np.abs(h)) <= rough.amplitude_m + 1e-15 and np.max(np.abs(h)) > 0.5 * rough.amplitude_m
     rng = np.random.default_rng(0)
     geom = np.zeros(1, np.int32)
     for i, j in rng.integers(0, h.shape[0], (100, 2)):
@@ -327,7 +327,7 @@ def test_rough_ground_is_the_generated_field():
         dist = mujoco.mj_ray(m, d, np.array([x, y, 1.0]), np.array([0.0, 0.0, -1.0]), None, 1, -1, geom)
         assert 1.0 - dist == pytest.approx(h[i, j], abs=1e-8)
     X, Y = np.meshgrid(center[0] - half + res * np.arange(h.shape[1]), center[1] - half + res * np.arange(h.shape[0]))
-    assert np.max(np.abs(h[np.hypot(X - start[0], Y - start[1]) < rough["flat_radius_m"]])) == 0.0
+    assert np.max(np.abs(h[np.hypot(X - start[0], Y - start[1]) < rough.flat_radius_m])) == 0.0
 
 
 # ------------------------------------------------------------------ what ran is recorded

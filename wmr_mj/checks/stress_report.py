@@ -154,14 +154,14 @@ def open_loop_agreement(name: str, overrides: dict | None = None, duration_s: fl
 def _ice_slip(sc, ts) -> dict | None:
     """Wheel slip [m/s] (largest of the four slip components per tick) while the robot is on a friction patch
     (S within 0.5 m of it) and while it is not: mean and largest."""
-    patches = sc.terrain.get("patches")
+    patches = sc.terrain.patches
     if not patches:
         return None
     x, y = ts.pose[:, 0], ts.pose[:, 1]
     on = np.zeros(len(x), bool)
     for p in patches:
-        on |= ((x >= p["x_min_m"] - 0.5) & (x <= p["x_max_m"] + 0.5)
-               & (y >= p["y_min_m"] - 0.5) & (y <= p["y_max_m"] + 0.5))
+        on |= ((x >= p.x_min_m - 0.5) & (x <= p.x_max_m + 0.5)
+               & (y >= p.y_min_m - 0.5) & (y <= p.y_max_m + 0.5))
     s = np.max(np.abs(np.column_stack([ts.info["slip_long_right_mps"], ts.info["slip_long_left_mps"],
                                        ts.info["slip_lat_right_mps"], ts.info["slip_lat_left_mps"]])), axis=1)
     return {"on_patch_mean_mps": float(s[on].mean()) if on.any() else 0.0,

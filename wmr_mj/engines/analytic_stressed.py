@@ -49,9 +49,9 @@ def check_analytic(setup: ClosedLoopSetup) -> None:
 def check_analytic_scenario(scenario) -> None:
     """:func:`check_analytic` from the scenario alone (a campaign checks every sample before it runs)."""
     t = scenario.terrain
-    if t.get("rough") is not None:
+    if t.rough is not None:
         raise ConfigError("terrain.rough: the reduced model has flat ground; use --engine mujoco")
-    if t.get("patches"):
+    if t.patches:
         raise ConfigError("terrain.patches: the reduced model rolls without slip on any friction; use --engine mujoco")
     pl = scenario.plant_params if scenario.plant_params is not None else PlantParams.of(scenario.robot)
     g = gravity_vector(t)

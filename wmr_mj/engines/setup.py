@@ -146,20 +146,20 @@ class ClosedLoopSetup:
         sc = self.scenario
         t = sc.terrain
         return bool(not self.plant.nominal or self.actuation_delay_steps or self.sensing_delay_steps
-                    or self.voltage_resolution_v or t.get("slope_rad") or t.get("gravity_mps2") is not None
-                    or t.get("rough") is not None or t.get("patches"))
+                    or self.voltage_resolution_v or t.slope_rad or t.gravity_mps2 is not None
+                    or t.rough is not None or t.patches)
 
     def plant_description(self) -> dict:
         """Which plant ran: its parameters, the ground and the timing (recorded with every run)."""
         sc = self.scenario
         t = sc.terrain
         terrain = {"gravity_mps2": list(self.gravity_mps2)}
-        if t.get("slope_rad"):
-            terrain.update(slope_rad=t["slope_rad"], slope_direction_rad=t.get("slope_direction_rad", 0.0))
-        if t.get("rough") is not None:
-            terrain["rough"] = dict(t["rough"])
-        if t.get("patches"):
-            terrain["patches"] = [dict(x) for x in t["patches"]]
+        if t.slope_rad:
+            terrain.update(slope_rad=t.slope_rad, slope_direction_rad=t.slope_direction_rad)
+        if t.rough is not None:
+            terrain["rough"] = t.rough.model_dump(exclude_none=True)
+        if t.patches:
+            terrain["patches"] = [x.model_dump(exclude_none=True) for x in t.patches]
         return {**self.plant.describe(), "terrain": terrain,
                 "actuation_delay_s": sc.simulation.actuation_delay_s,
                 "sensing_delay_s": sc.simulation.sensing_delay_s,

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wmr_mj.errors import ConfigError
-from wmr_mj.scenario.terrain_section import gravity_vector
+from wmr_mj.scenario.terrain_section import FrictionPatch, RoughTerrain, gravity_vector
 
 try:
     import mujoco
@@ -64,10 +64,10 @@ def _smoothstep(x: np.ndarray) -> np.ndarray:
     return x * x * (3.0 - 2.0 * x)
 
 
-def rough_heights(rough: dict, center: np.ndarray, half: float, res: float, level_at: list) -> np.ndarray:
+def rough_heights(rough: RoughTerrain, center: np.ndarray, half: float, res: float, level_at: list) -> np.ndarray:
     """Heights [m] of the rough ground on a square grid (rows along y, columns along x), centre ``center``.
 
-    White noise from ``rough["seed"]`` filtered by a Gaussian of ``sigma = wavelength / (2 pi)`` (its
+    White noise from ``rough.seed`` filtered by a Gaussian of ``sigma = wavelength / (2 pi)`` (its
     spectrum peaks at that wavelength), scaled so the largest bump is ``amplitude_m``; multiplied by a
     window that is 0 within ``flat_radius_m`` of each point of ``level_at`` and at the edges, rising to 1
     over one wavelength.
@@ -75,31 +75,31 @@ def rough_heights(rough: dict, center: np.ndarray, half: float, res: float, leve
     from scipy.ndimage import gaussian_filter
 
     n = int(round(2 * half / res)) + 1
-    rng = np.random.default_rng(int(rough.get("seed", 0)))
-    lam = float(rough["wavelength_m"])
+    rng = np.random.default_rng(int(rough.seed))
+    lam = float(rough.wavelength_m)
     f = gaussian_filter(rng.standard_normal((n, n)), sigma=lam / (2 * math.pi) / res, mode="wrap")
-    f *= float(rough["amplitude_m"]) / max(float(np.max(np.abs(f))), 1e-300)
+    f *= float(rough.amplitude_m) / max(float(np.max(np.abs(f))), 1e-300)
     x = center[0] + np.linspace(-half, half, n)
     y = center[1] + np.linspace(-half, half, n)
     X, Y = np.meshgrid(x, y)
     w = _smoothstep((half - np.maximum(np.abs(X - center[0]), np.abs(Y - center[1]))) / lam)
-    r0 = float(rough.get("flat_radius_m", 1.0))
+    r0 = float(rough.flat_radius_m)
     for px, py in level_at:
         w = w * _smoothstep((np.hypot(X - px, Y - py) - r0) / lam)
     return f * w
 
 
-def _rough_floor(spec, scenario, rough: dict, floor) -> list[FloorGeom]:
+def _rough_floor(spec, scenario, rough: RoughTerrain, floor) -> list[FloorGeom]:
     lo, hi, start = path_box(scenario)
     lo, hi = np.minimum(lo, 0.0), np.maximum(hi, 0.0)   # the plant settles at the origin: keep it on the field
     center = 0.5 * (lo + hi)
-    half = float(rough["extent_m"]) if rough.get("extent_m") is not None else float(np.max(hi - lo)) / 2 + 2.0
+    half = float(rough.extent_m) if rough.extent_m is not None else float(np.max(hi - lo)) / 2 + 2.0
     if np.any(lo < center - half) or np.any(hi > center + half):
         raise ConfigError(f"terrain.rough.extent_m: {half:g} m does not cover the reference path "
                           f"(x {lo[0]:.3g} .. {hi[0]:.3g} m, y {lo[1]:.3g} .. {hi[1]:.3g} m about "
                           f"({center[0]:.3g}, {center[1]:.3g}))")
-    res = (float(rough["resolution_m"]) if rough.get("resolution_m") is not None
-           else min(float(rough["wavelength_m"]) / 8.0, 0.05))
+    res = (float(rough.resolution_m) if rough.resolution_m is not None
+           else min(float(rough.wavelength_m) / 8.0, 0.05))
     n = int(round(2 * half / res)) + 1
     if n > MAX_HFIELD_POINTS:
         raise ConfigError(f"terrain.rough.resolution_m: a field {2 * half:g} m wide at {res:g} m has {n} points "
@@ -119,9 +119,9 @@ def _rough_floor(spec, scenario, rough: dict, floor) -> list[FloorGeom]:
     return [FloorGeom("floor")]
 
 
-def _patch_floor(spec, patches: list[dict], floor) -> list[FloorGeom]:
-    xs = sorted({-FAR_M, FAR_M, *(p[k] for p in patches for k in ("x_min_m", "x_max_m"))})
-    ys = sorted({-FAR_M, FAR_M, *(p[k] for p in patches for k in ("y_min_m", "y_max_m"))})
+def _patch_floor(spec, patches: list[FrictionPatch], floor) -> list[FloorGeom]:
+    xs = sorted({-FAR_M, FAR_M, *(getattr(p, k) for p in patches for k in ("x_min_m", "x_max_m"))})
+    ys = sorted({-FAR_M, FAR_M, *(getattr(p, k) for p in patches for k in ("y_min_m", "y_max_m"))})
     mat, fr = floor.material, list(floor.friction)
     spec.delete(floor)
     out = []
@@ -130,8 +130,8 @@ def _patch_floor(spec, patches: list[dict], floor) -> list[FloorGeom]:
             cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
             mu = None
             for p in patches:  # the last patch that covers the cell wins
-                if p["x_min_m"] <= cx <= p["x_max_m"] and p["y_min_m"] <= cy <= p["y_max_m"]:
-                    mu = float(p["friction"])
+                if p.x_min_m <= cx <= p.x_max_m and p.y_min_m <= cy <= p.y_max_m:
+                    mu = float(p.friction)
             name = f"floor_{i}_{j}"
             g = spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX,
                                         size=[0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * _CELL_DEPTH_M],
@@ -147,13 +147,13 @@ def _patch_floor(spec, patches: list[dict], floor) -> list[FloorGeom]:
 
 def build_floor(spec, scenario) -> list[FloorGeom]:
     """Set gravity and build the ground of ``scenario`` in ``spec``; returns the geoms the wheels roll on."""
-    terrain = getattr(scenario, "terrain", None) or {}
+    terrain = scenario.terrain
     g = gravity_vector(terrain)
     if g != (0.0, 0.0, -9.81):
         spec.option.gravity = list(g)
     floor = spec.geom("floor")
-    if terrain.get("rough") is not None:
-        return _rough_floor(spec, scenario, terrain["rough"], floor)
-    if terrain.get("patches"):
-        return _patch_floor(spec, terrain["patches"], floor)
+    if terrain.rough is not None:
+        return _rough_floor(spec, scenario, terrain.rough, floor)
+    if terrain.patches:
+        return _patch_floor(spec, terrain.patches, floor)
     return [FloorGeom("floor")]

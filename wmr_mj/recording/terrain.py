@@ -50,13 +50,13 @@ def _height_colors(z: np.ndarray) -> np.ndarray:
 
 def terrain_drawing(scenario) -> TerrainDrawing | None:
     """The drawing of ``scenario``'s ground, or None on the plain floor (no rough ground, no patches)."""
-    t = getattr(scenario, "terrain", None) or {}
-    if t.get("rough") is None and not t.get("patches"):
+    t = scenario.terrain
+    if t.rough is None and not t.patches:
         return None
     from wmr_mj.plant.builder import build_model
 
     m = build_model(scenario)
-    if t.get("rough") is not None:
+    if t.rough is not None:
         g = m.geom("floor")
         h = int(g.dataid[0])
         nr, nc = int(m.hfield_nrow[h]), int(m.hfield_ncol[h])
@@ -76,11 +76,11 @@ def terrain_drawing(scenario) -> TerrainDrawing | None:
         tris = np.vstack([np.column_stack([a, a + 1, a + n_c + 1]), np.column_stack([a, a + n_c + 1, a + n_c])])
         return TerrainDrawing(vertices=verts, triangles=tris.astype(np.uint32), colors=_height_colors(verts[:, 2]))
     boxes = []
-    for p in t["patches"]:
-        c = np.array([0.5 * (p["x_min_m"] + p["x_max_m"]), 0.5 * (p["y_min_m"] + p["y_max_m"]), 0.0005])
-        half = np.array([0.5 * (p["x_max_m"] - p["x_min_m"]), 0.5 * (p["y_max_m"] - p["y_min_m"]), 0.0005])
-        rgba = np.array([190, 225, 255, 200] if p["friction"] < 0.3 else [150, 120, 80, 200], np.uint8)
-        boxes.append((c, half, rgba, f"friction {p['friction']:g}"))
+    for p in t.patches:
+        c = np.array([0.5 * (p.x_min_m + p.x_max_m), 0.5 * (p.y_min_m + p.y_max_m), 0.0005])
+        half = np.array([0.5 * (p.x_max_m - p.x_min_m), 0.5 * (p.y_max_m - p.y_min_m), 0.0005])
+        rgba = np.array([190, 225, 255, 200] if p.friction < 0.3 else [150, 120, 80, 200], np.uint8)
+        boxes.append((c, half, rgba, f"friction {p.friction:g}"))
     return TerrainDrawing(boxes=boxes)
 
 

@@ -28,6 +28,7 @@ from wmr_mj.scenario.plant_section import plant_params
 from wmr_mj.scenario.sections import (SECTION_MODELS, SHAPE_MODELS, ControllerSection, RecordingSection, ScenarioFile,
                                       SimulationSection)
 from wmr_mj.scenario.sensors_section import SensorsSection
+from wmr_mj.scenario.terrain_section import TerrainSection
 from wmr_mj.shipped import not_shipped, shipped_dir
 
 __all__ = ["Scenario", "load_scenario", "packaged_scenario", "validate", "deep_merge", "DEFAULT_SCENARIO",
@@ -43,7 +44,7 @@ SECTIONS: dict[str, tuple[str, ...]] = {
     "reference": tuple(dict.fromkeys(k for m in SHAPE_MODELS.values() for k in m.model_fields)),
 }
 #: Sections the Scenario holds as their validated models (the others as dicts).
-_TYPED = ("simulation", "controller", "mujoco", "recording", "sensors")
+_TYPED = ("simulation", "controller", "mujoco", "recording", "sensors", "terrain")
 #: Keys whose values are matrices (kept as numpy arrays in the Scenario).
 _MATRICES = {"design": ("F", "Q0", "R"), "paper": ("W", "K")}
 
@@ -66,9 +67,10 @@ class Scenario:
     mujoco : MujocoSection
     recording : RecordingSection
     sensors : SensorsSection
+    terrain : TerrainSection
         Validated sections (frozen pydantic models; read their keys as attributes, every default
         is the schema's).
-    reference, design, paper, plant, motor, terrain : dict
+    reference, design, paper, plant, motor : dict
         Validated sections with defaults filled in (optional keys without a default are absent);
         matrices are numpy arrays.
     plant_params : PlantParams
@@ -92,7 +94,7 @@ class Scenario:
     recording: RecordingSection
     plant: dict = field(default_factory=dict)
     motor: dict = field(default_factory=dict)
-    terrain: dict = field(default_factory=dict)
+    terrain: TerrainSection = field(default_factory=TerrainSection)
     plant_params: PlantParams | None = None
     description: str = ""
     raw: dict = field(default_factory=dict, repr=False)
@@ -173,7 +175,7 @@ def validate(raw: dict, path: Path | None = None, text: str = "") -> Scenario:
         model_variant=sections["model"]["variant"], reference=sections["reference"],
         simulation=f.simulation, design=sections["design"], controller=f.controller,
         paper=sections["paper"], mujoco=f.mujoco, recording=f.recording,
-        plant=sections["plant"], motor=sections["motor"], terrain=sections["terrain"],
+        plant=sections["plant"], motor=sections["motor"], terrain=f.terrain,
         plant_params=plant_params(robot, sections["plant"], sections["motor"]),
         description=f.description, raw=copy.deepcopy(raw), sensors=f.sensors)
 

@@ -60,30 +60,30 @@ class TerrainSection(Section):
     patches: list[FrictionPatch] | None = Field(None, description="rectangles with their own friction (MuJoCo only)")
 
 
-def check_terrain(terrain: dict) -> None:
+def check_terrain(terrain: TerrainSection) -> None:
     """Checks across the keys of ``[terrain]``."""
-    if terrain.get("gravity_mps2") is not None:
-        if terrain.get("slope_rad", 0.0) != 0.0:
+    if terrain.gravity_mps2 is not None:
+        if terrain.slope_rad != 0.0:
             raise ConfigError("terrain.gravity_mps2: give a slope either as slope_rad or as a gravity vector, not both")
-        if terrain["gravity_mps2"][2] >= 0:
+        if terrain.gravity_mps2[2] >= 0:
             raise ConfigError(f"terrain.gravity_mps2: its z component must be negative (down into the floor), "
-                              f"got {terrain['gravity_mps2']!r}")
-    for i, p in enumerate(terrain.get("patches") or []):
+                              f"got {terrain.gravity_mps2!r}")
+    for i, p in enumerate(terrain.patches or []):
         for a in ("x", "y"):
-            if not p[f"{a}_min_m"] < p[f"{a}_max_m"]:
-                raise ConfigError(f"terrain.patches[{i}].{a}_max_m: must exceed {a}_min_m "
-                                  f"({p[f'{a}_max_m']!r} <= {p[f'{a}_min_m']!r})")
-    if terrain.get("rough") is not None and terrain.get("patches"):
+            lo, hi = getattr(p, f"{a}_min_m"), getattr(p, f"{a}_max_m")
+            if not lo < hi:
+                raise ConfigError(f"terrain.patches[{i}].{a}_max_m: must exceed {a}_min_m ({hi!r} <= {lo!r})")
+    if terrain.rough is not None and terrain.patches:
         raise ConfigError("terrain.patches: not available on rough ground (terrain.rough); use one of them")
 
 
-def gravity_vector(terrain: dict) -> tuple[float, float, float]:
+def gravity_vector(terrain: TerrainSection) -> tuple[float, float, float]:
     """Gravity in the floor's frame [m/s^2]: MuJoCo's ``(0, 0, -9.81)`` on a level floor."""
-    if terrain.get("gravity_mps2") is not None:
-        return tuple(float(x) for x in terrain["gravity_mps2"])
-    a = float(terrain.get("slope_rad", 0.0))
+    if terrain.gravity_mps2 is not None:
+        return tuple(float(x) for x in terrain.gravity_mps2)
+    a = float(terrain.slope_rad)
     if a == 0.0:
         return (0.0, 0.0, -STANDARD_GRAVITY_MPS2)
-    b = float(terrain.get("slope_direction_rad", 0.0))
+    b = float(terrain.slope_direction_rad)
     g = STANDARD_GRAVITY_MPS2
     return (-g * math.sin(a) * math.cos(b), -g * math.sin(a) * math.sin(b), -g * math.cos(a))

@@ -10,7 +10,7 @@ import pytest
 from wmr_mj.model import ReducedModel, RobotParams
 from wmr_mj.model.plant_model import PlantModel
 from wmr_mj.model.plant_params import PlantParams, box_inertia
-from wmr_mj.scenario.plant_section import plant_params
+from wmr_mj.scenario.plant_section import MotorSection, PlantSection, plant_params
 from wmr_mj.model.scalar_model import c_r, slope_torque
 
 P = RobotParams()
@@ -19,9 +19,9 @@ RATES = RNG.uniform(-20, 20, (200, 2))
 
 
 def _stressed() -> PlantParams:
-    return plant_params(P, {"wheel_radius_right_m": 0.1, "wheel_radius_left_m": 0.093, "payload_kg": 12.0,
-                            "payload_com_m": [0.31, 0.12, 0.22], "payload_size_m": [0.4, 0.3, 0.2],
-                            "K_T_factor_left": 0.9, "R_a_factor_right": 1.2}, {"model": "quasi_static"})
+    return plant_params(P, PlantSection(wheel_radius_right_m=0.1, wheel_radius_left_m=0.093, payload_kg=12.0,
+                                        payload_com_m=[0.31, 0.12, 0.22], payload_size_m=[0.4, 0.3, 0.2],
+                                        K_T_factor_left=0.9, R_a_factor_right=1.2), MotorSection(model="quasi_static"))
 
 
 def test_design_robot_gives_the_corrected_eq17():
@@ -72,15 +72,16 @@ def test_velocity_products_do_no_work_and_gravity_does_the_work_of_its_force():
 
 
 def test_plant_keys_resolve_to_the_plant():
-    pl = plant_params(P, {"robot": {"m_p_kg": 40.0}, "scale": {"I_total_kgm2": 1.1}, "K_T_factor_right": 0.8,
-                          "R_a_factor_left": 1.3}, {"model": "dcmotor"})
+    pl = plant_params(P, PlantSection.model_validate({"robot": {"m_p_kg": 40.0}, "scale": {"I_total_kgm2": 1.1},
+                                                      "K_T_factor_right": 0.8, "R_a_factor_left": 1.3}),
+                      MotorSection(model="dcmotor"))
     assert pl.robot.m_p_kg == 40.0 and pl.robot.I_total_kgm2 == pytest.approx(1.1 * P.I_total_kgm2)
     assert pl.K_T_NmA == pytest.approx((0.8 * P.K_T_NmA, P.K_T_NmA))
     assert pl.K_b_Vs == pytest.approx((0.8 * P.K_b_Vs, P.K_b_Vs))
     assert pl.R_a_ohm == pytest.approx((P.R_a_ohm, 1.3 * P.R_a_ohm))
     assert pl.K_m1_NmV == pytest.approx([P.N * 0.8 * P.K_T_NmA / P.R_a_ohm, P.N * P.K_T_NmA / (1.3 * P.R_a_ohm)])
     assert pl.inductance_h == 1e-3 and pl.electrical and not pl.nominal
-    assert plant_params(P, {}, {"model": "quasi_static"}).nominal
+    assert plant_params(P, PlantSection(), MotorSection(model="quasi_static")).nominal
 
 
 def test_payload_box_inertia_is_mujocos():

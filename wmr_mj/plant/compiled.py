@@ -105,7 +105,7 @@ def _plant_key(scenario) -> str:
     sim = scenario.simulation
     return json.dumps({"robot": dataclasses.asdict(scenario.robot), "mujoco": scenario.mujoco.model_dump(),
                        "dt": sim.physics_timestep_s, "supply": scenario.controller.supply_voltage_v,
-                       "plant": scenario.plant, "motor": scenario.motor, "terrain": scenario.terrain.model_dump(),
+                       "plant": scenario.plant.model_dump(), "motor": scenario.motor.model_dump(), "terrain": scenario.terrain.model_dump(),
                        "plant_params": None if scenario.plant_params is None else scenario.plant_params.describe(),
                        "delays": [sim.actuation_delay_s, sim.sensing_delay_s],
                        "reference": scenario.reference if scenario.terrain.rough else None,

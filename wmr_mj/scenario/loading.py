@@ -24,7 +24,7 @@ from wmr_mj.scenario.controller_checks import check_controller_and_sensors
 from wmr_mj.scenario.controller_section import absolute_file_kind
 from wmr_mj.scenario.messages import config_error
 from wmr_mj.scenario.mujoco_section import MujocoSection
-from wmr_mj.scenario.plant_section import plant_params
+from wmr_mj.scenario.plant_section import MotorSection, PlantSection, plant_params
 from wmr_mj.scenario.sections import (SECTION_MODELS, SHAPE_MODELS, ControllerSection, RecordingSection, ScenarioFile,
                                       SimulationSection)
 from wmr_mj.scenario.sensors_section import SensorsSection
@@ -44,7 +44,7 @@ SECTIONS: dict[str, tuple[str, ...]] = {
     "reference": tuple(dict.fromkeys(k for m in SHAPE_MODELS.values() for k in m.model_fields)),
 }
 #: Sections the Scenario holds as their validated models (the others as dicts).
-_TYPED = ("simulation", "controller", "mujoco", "recording", "sensors", "terrain")
+_TYPED = ("simulation", "controller", "mujoco", "recording", "sensors", "terrain", "plant", "motor")
 #: Keys whose values are matrices (kept as numpy arrays in the Scenario).
 _MATRICES = {"design": ("F", "Q0", "R"), "paper": ("W", "K")}
 
@@ -68,9 +68,10 @@ class Scenario:
     recording : RecordingSection
     sensors : SensorsSection
     terrain : TerrainSection
+    plant, motor : PlantSection, MotorSection
         Validated sections (frozen pydantic models; read their keys as attributes, every default
         is the schema's).
-    reference, design, paper, plant, motor : dict
+    reference, design, paper : dict
         Validated sections with defaults filled in (optional keys without a default are absent);
         matrices are numpy arrays.
     plant_params : PlantParams
@@ -92,8 +93,8 @@ class Scenario:
     paper: dict
     mujoco: MujocoSection
     recording: RecordingSection
-    plant: dict = field(default_factory=dict)
-    motor: dict = field(default_factory=dict)
+    plant: PlantSection = field(default_factory=PlantSection)
+    motor: MotorSection = field(default_factory=MotorSection)
     terrain: TerrainSection = field(default_factory=TerrainSection)
     plant_params: PlantParams | None = None
     description: str = ""
@@ -175,8 +176,8 @@ def validate(raw: dict, path: Path | None = None, text: str = "") -> Scenario:
         model_variant=sections["model"]["variant"], reference=sections["reference"],
         simulation=f.simulation, design=sections["design"], controller=f.controller,
         paper=sections["paper"], mujoco=f.mujoco, recording=f.recording,
-        plant=sections["plant"], motor=sections["motor"], terrain=f.terrain,
-        plant_params=plant_params(robot, sections["plant"], sections["motor"]),
+        plant=f.plant, motor=f.motor, terrain=f.terrain,
+        plant_params=plant_params(robot, f.plant, f.motor),
         description=f.description, raw=copy.deepcopy(raw), sensors=f.sensors)
 
 

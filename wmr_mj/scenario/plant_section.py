@@ -72,24 +72,28 @@ class MotorSection(Section):
         "value for the paper's motor, L/R = 0.21 ms; 0: no electrical state)")
 
 
-def check_plant(plant: dict, motor: dict) -> None:
+def _given(table: Section) -> dict:
+    """The keys given in a ``[plant.robot]`` or ``[plant.scale]`` table and their values."""
+    return table.model_dump(exclude_none=True)
+
+
+def check_plant(plant: PlantSection, motor: MotorSection) -> None:
     """Checks across keys of ``[plant]`` and ``[motor]`` (one-line :class:`ConfigError` naming the key)."""
-    both = sorted(set(plant.get("robot") or {}) & set(plant.get("scale") or {}))
+    both = sorted(set(_given(plant.robot)) & set(_given(plant.scale)))
     if both:
         raise ConfigError(f"plant.scale.{both[0]}: also set in [plant.robot]; give each key one way")
-    if motor.get("inductance_h") is not None and motor.get("model") != "dcmotor":
+    if motor.inductance_h is not None and motor.model != "dcmotor":
         raise ConfigError("motor.inductance_h: only with motor.model = 'dcmotor'")
 
 
-def plant_params(robot: RobotParams, plant: dict, motor: dict) -> PlantParams:
+def plant_params(robot: RobotParams, plant: PlantSection, motor: MotorSection) -> PlantParams:
     """The plant of a scenario from its design ``robot`` and its validated ``[plant]`` and ``[motor]`` tables."""
-    absolute = {k: v for k, v in (plant.get("robot") or {}).items() if v is not None}
-    scale = {k: v for k, v in (plant.get("scale") or {}).items() if v is not None}
-    sides = ("wheel_radius_right_m", "wheel_radius_left_m")
-    factors = ("K_T_factor_right", "K_T_factor_left", "R_a_factor_right", "R_a_factor_left")
-    differs = (absolute or scale or any(plant.get(k) is not None for k in sides)
-               or any(plant.get(k, 1.0) != 1.0 for k in factors) or plant.get("payload_kg", 0.0) > 0
-               or motor.get("model", "quasi_static") != "quasi_static")
+    absolute, scale = _given(plant.robot), _given(plant.scale)
+    fk = (plant.K_T_factor_right, plant.K_T_factor_left)
+    fr = (plant.R_a_factor_right, plant.R_a_factor_left)
+    differs = (absolute or scale or plant.wheel_radius_right_m is not None or plant.wheel_radius_left_m is not None
+               or any(f != 1.0 for f in fk + fr) or plant.payload_kg > 0
+               or motor.model != "quasi_static")
     if not differs:
         return PlantParams.of(robot)
     values = {**absolute, **{k: getattr(robot, k) * f for k, f in scale.items()}}
@@ -97,17 +101,13 @@ def plant_params(robot: RobotParams, plant: dict, motor: dict) -> PlantParams:
         p = dataclasses.replace(robot, **values) if values else robot
     except ConfigError as e:
         raise ConfigError(f"plant: {e} (the plant's robot)") from None
-    rR = plant.get("wheel_radius_right_m") or p.r_m
-    rL = plant.get("wheel_radius_left_m") or p.r_m
-    fk = (plant.get("K_T_factor_right", 1.0), plant.get("K_T_factor_left", 1.0))
-    fr = (plant.get("R_a_factor_right", 1.0), plant.get("R_a_factor_left", 1.0))
-    model = motor.get("model", "quasi_static")
-    L = (motor["inductance_h"] if motor.get("inductance_h") is not None else DEFAULT_INDUCTANCE_H) \
-        if model == "dcmotor" else 0.0
+    rR = plant.wheel_radius_right_m or p.r_m
+    rL = plant.wheel_radius_left_m or p.r_m
+    model = motor.model
+    L = (motor.inductance_h if motor.inductance_h is not None else DEFAULT_INDUCTANCE_H) if model == "dcmotor" else 0.0
     return PlantParams(
         robot=p, wheel_radius_m=(float(rR), float(rL)),
         K_T_NmA=tuple(p.K_T_NmA * f for f in fk), K_b_Vs=tuple(p.K_b_Vs * f for f in fk),
-        R_a_ohm=tuple(p.R_a_ohm * f for f in fr), payload_kg=float(plant.get("payload_kg", 0.0)),
-        payload_com_m=tuple(plant.get("payload_com_m", (0.0, 0.0, 0.0))),
-        payload_size_m=tuple(plant.get("payload_size_m", (0.0, 0.0, 0.0))), motor_model=model,
+        R_a_ohm=tuple(p.R_a_ohm * f for f in fr), payload_kg=float(plant.payload_kg),
+        payload_com_m=tuple(plant.payload_com_m), payload_size_m=tuple(plant.payload_size_m), motor_model=model,
         inductance_h=float(L), nominal=False)

@@ -79,8 +79,8 @@ def is_controller_key(key: str) -> bool:
 
 def controller_key(scenario: Scenario) -> str:
     """The controller keys of ``scenario`` as canonical text (equal text: the same controller)."""
-    what = {s: getattr(scenario, s) for s in ("reference", "design")}
-    what.update({s: getattr(scenario, s).model_dump() for s in ("controller", "sensors")})
+    what = {"design": scenario.design}
+    what.update({s: getattr(scenario, s).model_dump() for s in ("reference", "controller", "sensors")})
     what["robot"] = dataclasses.asdict(scenario.robot)
     what["model"] = scenario.model_variant
     what["simulation"] = {k: getattr(scenario.simulation, k) for k in CONTROLLER_SIM_KEYS}

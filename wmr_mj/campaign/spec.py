@@ -285,7 +285,7 @@ def campaign_from_text(text: str, data: dict, path: Path | None) -> Campaign:
     ftables = data.get("factors", {})
     if not isinstance(ftables, dict) or not ftables:
         raise ConfigError("factors: a campaign needs at least one [factors.\"SECTION.KEY\"] table")
-    shape = nominal.reference["shape"]
+    shape = nominal.reference.shape
     factors: list[Factor] = []
     flat_tables = {}
     for key, table in _factor_tables(ftables).items():

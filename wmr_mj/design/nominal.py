@@ -21,8 +21,8 @@ def nominal_times(scenario: Scenario) -> np.ndarray:
 
 def build_reference(scenario: Scenario) -> Reference:
     """The feasible reference of a scenario."""
-    shape = make_shape(scenario.reference["shape"], **scenario.shape_kwargs)
-    return Reference(shape, scenario.robot, scenario.simulation.duration_s, scenario.reference["warmup_s"])
+    shape = make_shape(scenario.reference.shape, **scenario.shape_kwargs)
+    return Reference(shape, scenario.robot, scenario.simulation.duration_s, scenario.reference.warmup_s)
 
 
 def control_ticks(scenario: Scenario) -> np.ndarray:
@@ -48,7 +48,7 @@ def given_heading_check(scenario: Scenario, reference: Reference | None = None,
     HeadingCheck or None
         ``None`` unless ``[reference] given_heading = "paper"`` and the shape has a printed heading.
     """
-    if scenario.reference["given_heading"] != "paper":
+    if scenario.reference.given_heading != "paper":
         return None
     if reference is None:
         reference = build_reference(scenario)

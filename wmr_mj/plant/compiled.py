@@ -108,7 +108,7 @@ def _plant_key(scenario) -> str:
                        "plant": scenario.plant.model_dump(), "motor": scenario.motor.model_dump(), "terrain": scenario.terrain.model_dump(),
                        "plant_params": None if scenario.plant_params is None else scenario.plant_params.describe(),
                        "delays": [sim.actuation_delay_s, sim.sensing_delay_s],
-                       "reference": scenario.reference if scenario.terrain.rough else None,
+                       "reference": scenario.reference.model_dump() if scenario.terrain.rough else None,
                        "duration": sim.duration_s if scenario.terrain.rough else None},
                       sort_keys=True, default=str)
 

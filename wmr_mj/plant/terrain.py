@@ -51,7 +51,7 @@ def path_box(scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     a closed path (so the ground does not depend on the run's length), over the run for a line."""
     from wmr_mj.model.references import make_shape
 
-    shape = make_shape(scenario.reference["shape"], **scenario.shape_kwargs)
+    shape = make_shape(scenario.reference.shape, **scenario.shape_kwargs)
     t_end = max(scenario.simulation.duration_s, float(getattr(shape, "period_s", 0.0)))
     t = np.linspace(0.0, t_end, 4001)
     x, y = (np.broadcast_to(np.asarray(a, float), t.shape) for a in shape.position(t))

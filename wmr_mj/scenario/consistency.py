@@ -9,7 +9,7 @@ import numpy as np
 
 from wmr_mj.errors import ConfigError
 from wmr_mj.scenario.plant_section import check_plant
-from wmr_mj.scenario.sections import SimulationSection
+from wmr_mj.scenario.sections import ReferenceSection, SimulationSection
 from wmr_mj.scenario.terrain_section import check_terrain
 
 __all__ = ["check_consistency", "MAX_TICKS"]
@@ -18,11 +18,11 @@ __all__ = ["check_consistency", "MAX_TICKS"]
 MAX_TICKS = 2e7
 
 
-def _check_reference(ref: dict, sim: SimulationSection) -> None:
-    if sim.initial_heading == "given" and ref["given_heading"] != "paper":
+def _check_reference(ref: ReferenceSection, sim: SimulationSection) -> None:
+    if sim.initial_heading == "given" and ref.given_heading != "paper":
         raise ConfigError("simulation.initial_heading: 'given' needs reference.given_heading = 'paper'")
-    if ref["given_heading"] == "paper" and ref["shape"] not in ("circle", "ellipse"):
-        raise ConfigError(f"reference.given_heading: 'paper' exists only for circle and ellipse, not {ref['shape']!r}")
+    if ref.given_heading == "paper" and ref.shape not in ("circle", "ellipse"):
+        raise ConfigError(f"reference.given_heading: 'paper' exists only for circle and ellipse, not {ref.shape!r}")
 
 
 def _check_timing(sim: SimulationSection) -> None:

@@ -25,8 +25,8 @@ from wmr_mj.scenario.controller_section import absolute_file_kind
 from wmr_mj.scenario.messages import config_error
 from wmr_mj.scenario.mujoco_section import MujocoSection
 from wmr_mj.scenario.plant_section import MotorSection, PlantSection, plant_params
-from wmr_mj.scenario.sections import (SECTION_MODELS, SHAPE_MODELS, ControllerSection, RecordingSection, ScenarioFile,
-                                      SimulationSection)
+from wmr_mj.scenario.sections import (SECTION_MODELS, SHAPE_MODELS, ControllerSection, RecordingSection, ReferenceSection,
+                                      ScenarioFile, SimulationSection)
 from wmr_mj.scenario.sensors_section import SensorsSection
 from wmr_mj.scenario.terrain_section import TerrainSection
 from wmr_mj.shipped import not_shipped, shipped_dir
@@ -44,7 +44,7 @@ SECTIONS: dict[str, tuple[str, ...]] = {
     "reference": tuple(dict.fromkeys(k for m in SHAPE_MODELS.values() for k in m.model_fields)),
 }
 #: Sections the Scenario holds as their validated models (the others as dicts).
-_TYPED = ("simulation", "controller", "mujoco", "recording", "sensors", "terrain", "plant", "motor")
+_TYPED = ("reference", "simulation", "controller", "mujoco", "recording", "sensors", "terrain", "plant", "motor")
 #: Keys whose values are matrices (kept as numpy arrays in the Scenario).
 _MATRICES = {"design": ("F", "Q0", "R"), "paper": ("W", "K")}
 
@@ -62,6 +62,8 @@ class Scenario:
         The file's text (recorded with every run).
     robot : RobotParams
     model_variant : str
+    reference : CircleReference, EllipseReference, LemniscateReference or LineReference
+        The model of the reference's ``shape``.
     simulation : SimulationSection
     controller : ControllerSection
     mujoco : MujocoSection
@@ -71,7 +73,7 @@ class Scenario:
     plant, motor : PlantSection, MotorSection
         Validated sections (frozen pydantic models; read their keys as attributes, every default
         is the schema's).
-    reference, design, paper : dict
+    design, paper : dict
         Validated sections with defaults filled in (optional keys without a default are absent);
         matrices are numpy arrays.
     plant_params : PlantParams
@@ -86,7 +88,7 @@ class Scenario:
     text: str
     robot: RobotParams
     model_variant: str
-    reference: dict
+    reference: ReferenceSection
     simulation: SimulationSection
     design: dict
     controller: ControllerSection
@@ -110,8 +112,7 @@ class Scenario:
     @property
     def shape_kwargs(self) -> dict:
         """The parameters of the reference's shape (keyword arguments of its path class)."""
-        common = ("shape", "given_heading", "warmup_s")
-        return {k: v for k, v in self.reference.items() if k not in common}
+        return self.reference.model_dump(exclude={"shape", "given_heading", "warmup_s"})
 
     def with_overrides(self, **sections: dict) -> "Scenario":
         """A copy with some keys of some sections replaced, on top of every override this scenario
@@ -173,7 +174,7 @@ def validate(raw: dict, path: Path | None = None, text: str = "") -> Scenario:
     robot = RobotParams().with_overrides(robot_given) if robot_given else RobotParams()
     return Scenario(
         name=f.name or (path.stem if path else "scenario"), path=path, text=text, robot=robot,
-        model_variant=sections["model"]["variant"], reference=sections["reference"],
+        model_variant=sections["model"]["variant"], reference=f.reference,
         simulation=f.simulation, design=sections["design"], controller=f.controller,
         paper=sections["paper"], mujoco=f.mujoco, recording=f.recording,
         plant=f.plant, motor=f.motor, terrain=f.terrain,

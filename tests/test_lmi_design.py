@@ -71,7 +71,7 @@ def test_min_gain_design_is_certified_and_runs(circle):
     assert g.alpha_per_s >= an.alpha_per_s * (1 - 1e-4)
     assert g.K_norm < np.linalg.norm(rep.design.K, 2) / 10
     # the gain runs like the SQS gain: design.method in the scenario's design table
-    sc2 = dataclasses.replace(sc, design={**sc.design, "method": "lmi_min_gain"},
+    sc2 = dataclasses.replace(sc, design=sc.design.model_copy(update={"method": "lmi_min_gain"}),
                               simulation=sc.simulation.model_copy(update={"duration_s": 10.0}))
     from wmr_mj.engines import get_engine
     from wmr_mj.engines.setup import build_closed_loop

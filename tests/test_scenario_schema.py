@@ -167,7 +167,7 @@ def test_loads_share_no_mutable_state():
     a.plant.payload_com_m[0] = 9.0           # the schema's default list
     with pytest.raises(ValidationError, match="frozen"):
         a.plant.robot.m_p_kg = 1.0           # the schema's default (empty) table
-    a.design["F"][0, 0] = 0.0
+    a.design.F[0][0] = 0.0
     a.paper["W"][0, 0] = 0.0
     derived = b.with_overrides(simulation={"duration_s": 2.0}, plant={"payload_kg": 3.0})
     derived.plant.payload_com_m[1] = 9.0
@@ -179,7 +179,7 @@ def test_loads_share_no_mutable_state():
         # the file's and the schema's values
         assert sc.simulation.duration_s == 50.0 and sc.raw["simulation"]["duration_s"] == 50.0
         assert sc.plant.payload_com_m == [0.166, 0.0, 0.224] and sc.plant.robot.model_dump(exclude_none=True) == {}
-        np.testing.assert_array_equal(sc.design["F"], [[-17.0, 0.8], [-10.0, -12.0]])
+        assert sc.design.F == [[-17.0, 0.8], [-10.0, -12.0]]
         assert sc.paper["W"][0, 0] == 0.5546
     assert derived.simulation.duration_s == 2.0 and derived.plant.payload_kg == 3.0
 

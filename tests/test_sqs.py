@@ -37,9 +37,10 @@ def test_K_reproduces_paper_within_005_percent(which, circle_report, ellipse_rep
 
 def test_W_structural_identities(circle_report, circle_scenario):
     d = circle_report.design
-    F, R = circle_scenario.design["F"], circle_scenario.design["R"]
+    F, R = np.asarray(circle_scenario.design.F), np.asarray(circle_scenario.design.R)
     # Lyapunov equation with the symmetric part of the printed Q0
-    Q0s = 0.5 * (circle_scenario.design["Q0"] + circle_scenario.design["Q0"].T)
+    Q0 = np.asarray(circle_scenario.design.Q0)
+    Q0s = 0.5 * (Q0 + Q0.T)
     assert np.allclose(F @ d.W1 + d.W1 @ F.T, Q0s, atol=1e-12)
     assert np.allclose(d.W2, (F @ d.W1).T, atol=1e-12)
     assert np.allclose(d.W3 - d.W2.T @ np.linalg.solve(d.W1, d.W2), R, atol=1e-10)
@@ -58,7 +59,7 @@ def test_symmetric_Q0_that_reproduces_paper_W(circle_report, circle_scenario):
     assert Q0star[0, 1] == pytest.approx(16.33, abs=0.01)
     assert Q0star[0, 0] == pytest.approx(-20.0, abs=0.01) and Q0star[1, 1] == pytest.approx(-20.0, abs=0.01)
     nom = circle_report.nominal
-    d = sqs_design(circle_scenario.design["F"], Q0star, np.eye(2), list(nom.A), list(nom.E), gamma=498.8749)
+    d = sqs_design(np.asarray(circle_scenario.design.F), Q0star, np.eye(2), list(nom.A), list(nom.E), gamma=498.8749)
     assert np.max(np.abs(d.W - Wp) / np.maximum(np.abs(Wp), 1.0)) < 2e-3
     # the symmetric part of the printed Q0 gives a different W1
     assert np.max(np.abs(circle_report.design.W1 - Wp[:2, :2])) > 0.05

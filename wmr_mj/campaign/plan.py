@@ -79,8 +79,7 @@ def is_controller_key(key: str) -> bool:
 
 def controller_key(scenario: Scenario) -> str:
     """The controller keys of ``scenario`` as canonical text (equal text: the same controller)."""
-    what = {"design": scenario.design}
-    what.update({s: getattr(scenario, s).model_dump() for s in ("reference", "controller", "sensors")})
+    what = {s: getattr(scenario, s).model_dump() for s in ("reference", "design", "controller", "sensors")}
     what["robot"] = dataclasses.asdict(scenario.robot)
     what["model"] = scenario.model_variant
     what["simulation"] = {k: getattr(scenario.simulation, k) for k in CONTROLLER_SIM_KEYS}
@@ -115,7 +114,7 @@ def certificate_absence(setup: ClosedLoopSetup) -> str:
     kind = setup.controller_kind or "sqs"
     if isinstance(setup.controller, SQSController):
         return (f"controller kind {kind!r} runs a gain without the SQS design's W (design.method = "
-                f"{setup.scenario.design.get('method', 'sqs')!r}): no common Lyapunov matrix to check on the "
+                f"{setup.scenario.design.method!r}): no common Lyapunov matrix to check on the "
                 f"sample's plant")
     return (f"controller kind {kind!r} ran: the SQS certificate (W, K of eqs. 21-23) is not this controller's, "
             f"so the rows carry none")

@@ -131,7 +131,7 @@ def compute(quiet: bool = True, scenarios=SCENARIOS, with_corners: bool = True) 
                 }
             gains[g] = row
         out["scenarios"][name] = {"gains": gains, "paper": {k: sc.paper.get(k) for k in ("gamma",)},
-                                  "F_abscissa": float(np.max(np.linalg.eigvals(np.asarray(sc.design["F"])).real))}
+                                  "F_abscissa": float(np.max(np.linalg.eigvals(np.asarray(sc.design.F)).real))}
     return add_corner_sampling(jsonable(out))
 
 

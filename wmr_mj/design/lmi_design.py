@@ -33,6 +33,7 @@ from wmr_mj.errors import ConfigError
 from wmr_mj.model.linearization import NominalPoints, linearise
 from wmr_mj.model.reduced_model import ReducedModel
 from wmr_mj.scenario import Scenario
+from wmr_mj.scenario.sections import DesignSection
 
 __all__ = ["METHODS", "CHECK_DENSITY", "LMIOptions", "DesignModels", "design_models", "analyse_gain",
            "synthesise", "max_period", "lmi_gain", "options_from"]
@@ -169,9 +170,10 @@ OPTION_KEYS = ("decay_rate_per_s", "peak_feedback_v", "initial_error_rad", "init
                "max_vertices", "solver")
 
 
-def options_from(design: dict) -> LMIOptions:
-    """:class:`LMIOptions` from a scenario's ``[design]`` table (absent keys: the defaults)."""
-    return LMIOptions(**{k: design[k] for k in OPTION_KEYS if design.get(k) is not None})
+def options_from(design: DesignSection) -> LMIOptions:
+    """:class:`LMIOptions` from a scenario's ``[design]`` table (an optional key left out: LMIOptions' own)."""
+    given = {k: getattr(design, k) for k in OPTION_KEYS}
+    return LMIOptions(**{k: v for k, v in given.items() if v is not None})
 
 
 def lmi_gain(scenario: Scenario, method: str, sqs_K, reference=None) -> GainSynthesis:

@@ -14,7 +14,7 @@ __all__ = ["nominal_times", "build_reference", "control_ticks", "given_heading_c
 
 def nominal_times(scenario: Scenario) -> np.ndarray:
     """Nominal points: ``design.n_points`` times spread evenly over the run [s]."""
-    n = scenario.design["n_points"]
+    n = scenario.design.n_points
     T = scenario.simulation.duration_s
     return np.linspace(0.0, T, n) if n > 1 else np.array([0.0])
 

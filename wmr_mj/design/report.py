@@ -78,13 +78,13 @@ def design_for(scenario: Scenario, reference: Reference | None = None) -> Design
     tn = nominal_times(scenario)
     samples = ref.sample(tn)
     des = scenario.design
+    F, Q0, R = (np.asarray(m, float) for m in (des.F, des.Q0, des.R))
     models = {v: ReducedModel(scenario.robot, v) for v in ("corrected", "paper_as_printed")}
     nominal_by = {v: linearise(m, tn, samples.q2dot) for v, m in models.items()}
     nominal = nominal_by[scenario.design_variant]
-    gamma = None if des["gamma"] == "computed" else float(des["gamma"])
+    gamma = None if des.gamma == "computed" else float(des.gamma)
     try:
-        design = sqs_design(des["F"], des["Q0"], des["R"], list(nominal.A), list(nominal.E), gamma=gamma,
-                            gamma_factor=des["gamma_factor"])
+        design = sqs_design(F, Q0, R, list(nominal.A), list(nominal.E), gamma=gamma, gamma_factor=des.gamma_factor)
     except DesignError as e:
         raise ConfigError(f"design.{e}") from None
     certs: dict = {"ours": {}, "paper": {}}
@@ -105,8 +105,8 @@ def design_for(scenario: Scenario, reference: Reference | None = None) -> Design
             gi = gamma_bounds(Wp, list(nom.A), list(nom.E), 2)
             paper_range[v] = (float(gi.min()), float(gi.max()))
         W1 = Wp[:2, :2]
-        Q0p = des["F"] @ W1 + W1 @ des["F"].T
-    method = des.get("method", "sqs")
+        Q0p = F @ W1 + W1 @ F.T
+    method = des.method
     lmi = None
     if method != "sqs":
         from wmr_mj.design.lmi_design import lmi_gain

@@ -9,7 +9,7 @@ import numpy as np
 
 from wmr_mj.errors import ConfigError
 from wmr_mj.scenario.plant_section import check_plant
-from wmr_mj.scenario.sections import ReferenceSection, SimulationSection
+from wmr_mj.scenario.sections import DesignSection, ReferenceSection, SimulationSection
 from wmr_mj.scenario.terrain_section import check_terrain
 
 __all__ = ["check_consistency", "MAX_TICKS"]
@@ -44,16 +44,16 @@ def _check_timing(sim: SimulationSection) -> None:
                           f"shorten the run or lengthen the period")
 
 
-def _check_design(des: dict) -> None:
-    eF = np.linalg.eigvals(des["F"])
+def _check_design(des: DesignSection) -> None:
+    F, Q0, R = (np.asarray(m, float) for m in (des.F, des.Q0, des.R))
+    eF = np.linalg.eigvals(F)
     if np.max(eF.real) >= 0:
         raise ConfigError(f"design.F: must be Hurwitz (all eigenvalues with negative real part), "
                           f"eigenvalues {np.round(eF, 4).tolist()}")
-    Q0s = 0.5 * (des["Q0"] + des["Q0"].T)
+    Q0s = 0.5 * (Q0 + Q0.T)
     eQ = np.linalg.eigvalsh(Q0s)
     if np.max(eQ) >= 0:
         raise ConfigError(f"design.Q0: its symmetric part must be negative definite, eigenvalues {np.round(eQ, 4).tolist()}")
-    R = des["R"]
     if np.max(np.abs(R - R.T)) > 0 or np.min(np.linalg.eigvalsh(R)) <= 0:
         raise ConfigError("design.R: must be symmetric positive definite")
     for key, M in (("design.Q0", Q0s), ("design.R", R)):

@@ -25,8 +25,8 @@ from wmr_mj.scenario.controller_section import absolute_file_kind
 from wmr_mj.scenario.messages import config_error
 from wmr_mj.scenario.mujoco_section import MujocoSection
 from wmr_mj.scenario.plant_section import MotorSection, PlantSection, plant_params
-from wmr_mj.scenario.sections import (SECTION_MODELS, SHAPE_MODELS, ControllerSection, RecordingSection, ReferenceSection,
-                                      ScenarioFile, SimulationSection)
+from wmr_mj.scenario.sections import (SECTION_MODELS, SHAPE_MODELS, ControllerSection, DesignSection, RecordingSection,
+                                      ReferenceSection, ScenarioFile, SimulationSection)
 from wmr_mj.scenario.sensors_section import SensorsSection
 from wmr_mj.scenario.terrain_section import TerrainSection
 from wmr_mj.shipped import not_shipped, shipped_dir
@@ -44,9 +44,9 @@ SECTIONS: dict[str, tuple[str, ...]] = {
     "reference": tuple(dict.fromkeys(k for m in SHAPE_MODELS.values() for k in m.model_fields)),
 }
 #: Sections the Scenario holds as their validated models (the others as dicts).
-_TYPED = ("reference", "simulation", "controller", "mujoco", "recording", "sensors", "terrain", "plant", "motor")
+_TYPED = ("reference", "simulation", "design", "controller", "mujoco", "recording", "sensors", "terrain", "plant", "motor")
 #: Keys whose values are matrices (kept as numpy arrays in the Scenario).
-_MATRICES = {"design": ("F", "Q0", "R"), "paper": ("W", "K")}
+_MATRICES = {"paper": ("W", "K")}
 
 
 @dataclass(frozen=True)
@@ -65,6 +65,8 @@ class Scenario:
     reference : CircleReference, EllipseReference, LemniscateReference or LineReference
         The model of the reference's ``shape``.
     simulation : SimulationSection
+    design : DesignSection
+        Its matrices F, Q0, R are lists of rows (``np.asarray`` gives the arrays).
     controller : ControllerSection
     mujoco : MujocoSection
     recording : RecordingSection
@@ -73,7 +75,7 @@ class Scenario:
     plant, motor : PlantSection, MotorSection
         Validated sections (frozen pydantic models; read their keys as attributes, every default
         is the schema's).
-    design, paper : dict
+    paper : dict
         Validated sections with defaults filled in (optional keys without a default are absent);
         matrices are numpy arrays.
     plant_params : PlantParams
@@ -90,7 +92,7 @@ class Scenario:
     model_variant: str
     reference: ReferenceSection
     simulation: SimulationSection
-    design: dict
+    design: DesignSection
     controller: ControllerSection
     paper: dict
     mujoco: MujocoSection
@@ -106,7 +108,7 @@ class Scenario:
     @property
     def design_variant(self) -> str:
         """The reduced-model variant the design linearises."""
-        v = self.design["model_variant"]
+        v = self.design.model_variant
         return self.model_variant if v == "same" else v
 
     @property
@@ -175,7 +177,7 @@ def validate(raw: dict, path: Path | None = None, text: str = "") -> Scenario:
     return Scenario(
         name=f.name or (path.stem if path else "scenario"), path=path, text=text, robot=robot,
         model_variant=sections["model"]["variant"], reference=f.reference,
-        simulation=f.simulation, design=sections["design"], controller=f.controller,
+        simulation=f.simulation, design=f.design, controller=f.controller,
         paper=sections["paper"], mujoco=f.mujoco, recording=f.recording,
         plant=f.plant, motor=f.motor, terrain=f.terrain,
         plant_params=plant_params(robot, f.plant, f.motor),

@@ -11,6 +11,7 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 from wmr_mj.cli import main
 from wmr_mj.errors import ConfigError
@@ -108,12 +109,12 @@ def test_bounds_in_messages_are_the_enforced_ones(circle_scenario):
     """Just inside the stated interval is accepted, just outside rejected, at both ends."""
     sc = circle_scenario
     slow = {"control_period_s": 0.01, "physics_timestep_s": 0.01}
-    assert sc.with_overrides(simulation={"duration_s": 1e5, **slow}).simulation["duration_s"] == 1e5
+    assert sc.with_overrides(simulation={"duration_s": 1e5, **slow}).simulation.duration_s == 1e5
     with pytest.raises(ConfigError, match=r"\(0, 100000\]"):
         sc.with_overrides(simulation={"duration_s": 1e5 * (1 + 1e-12), **slow})
     assert sc.with_overrides(robot={"d_m": 0.0}).robot.d_m == 0.0
     assert sc.with_overrides(simulation={"control_period_s": 1e-6, "physics_timestep_s": 1e-6,
-                                         "duration_s": 1e-3}).simulation["control_period_s"] == 1e-6
+                                         "duration_s": 1e-3}).simulation.control_period_s == 1e-6
     with pytest.raises(ConfigError, match=r"control_period_s: must be in \[1e-06, 1\]"):
         sc.with_overrides(simulation={"control_period_s": 0.9e-6})
 
@@ -152,27 +153,45 @@ def _same(x, y) -> bool:
 
 
 def test_loads_share_no_mutable_state():
-    """Changing one loaded scenario's tables in place (defaults included: a list, a nested table, a matrix) or
-    deriving another with ``with_overrides`` leaves a second load, and a load made afterwards, as in the file."""
+    """A table held as its validated model refuses assignment; changing one loaded scenario's other tables in
+    place (defaults included: a list, a nested table, a matrix) or deriving another with ``with_overrides``
+    leaves a second load, and a load made afterwards, as in the file."""
     a, b = load_scenario("paper_circle"), load_scenario("paper_circle")
     assert a is not b
     before = {t: copy.deepcopy(getattr(b, t)) for t in _TABLES}
-    a.simulation["duration_s"] = 1.0
+    with pytest.raises(ValidationError, match="frozen"):
+        a.recording.log_rate_hz = 1.0     # a validated table is read-only
+    with pytest.raises(ValidationError, match="frozen"):
+        a.simulation.duration_s = 1.0
     a.raw["simulation"]["duration_s"] = 1.0
-    a.plant["payload_com_m"][0] = 9.0        # the schema's default list
-    a.plant["robot"]["m_p_kg"] = 1.0         # the schema's default (empty) table
-    a.design["F"][0, 0] = 0.0
+    a.plant.payload_com_m[0] = 9.0           # the schema's default list
+    with pytest.raises(ValidationError, match="frozen"):
+        a.plant.robot.m_p_kg = 1.0           # the schema's default (empty) table
+    a.design.F[0][0] = 0.0
     a.paper["W"][0, 0] = 0.0
     derived = b.with_overrides(simulation={"duration_s": 2.0}, plant={"payload_kg": 3.0})
-    derived.plant["payload_com_m"][1] = 9.0
+    derived.plant.payload_com_m[1] = 9.0
     derived.raw["simulation"]["duration_s"] = 7.0
     fresh = load_scenario("paper_circle")
     for sc in (b, fresh):
         for t in _TABLES:
             assert _same(getattr(sc, t), before[t]), t
         # the file's and the schema's values
-        assert sc.simulation["duration_s"] == 50.0 and sc.raw["simulation"]["duration_s"] == 50.0
-        assert sc.plant["payload_com_m"] == [0.166, 0.0, 0.224] and sc.plant["robot"] == {}
-        np.testing.assert_array_equal(sc.design["F"], [[-17.0, 0.8], [-10.0, -12.0]])
+        assert sc.simulation.duration_s == 50.0 and sc.raw["simulation"]["duration_s"] == 50.0
+        assert sc.plant.payload_com_m == [0.166, 0.0, 0.224] and sc.plant.robot.model_dump(exclude_none=True) == {}
+        assert sc.design.F == [[-17.0, 0.8], [-10.0, -12.0]]
         assert sc.paper["W"][0, 0] == 0.5546
-    assert derived.simulation["duration_s"] == 2.0 and derived.plant["payload_kg"] == 3.0
+    assert derived.simulation.duration_s == 2.0 and derived.plant.payload_kg == 3.0
+
+
+def test_the_external_pose_sensors_values_in_a_run():
+    """``[sensors]``: the external sensor's optional keys are None unless given and read as 0 in a run."""
+    ext = load_scenario("paper_circle").with_overrides(sensors={"pose": "external"}).sensors
+    assert ext.pose_latency_s is None and ext.noise_seed is None
+    assert (ext.latency_s, ext.position_noise_m, ext.heading_noise_rad, ext.seed) == (0.0, 0.0, 0.0, 0)
+    given = load_scenario("paper_circle").with_overrides(sensors={
+        "pose": "external", "pose_latency_s": 0.02, "pose_position_noise_m": 0.003, "pose_heading_noise_rad": 0.01,
+        "noise_seed": 7}).sensors
+    assert (given.latency_s, given.position_noise_m, given.heading_noise_rad, given.seed) == (0.02, 0.003, 0.01, 7)
+    with pytest.raises(ConfigError, match=r"sensors.noise_seed: only for pose = 'external' \(pose is 'odometry'\)"):
+        load_scenario("paper_circle").with_overrides(sensors={"pose": "odometry", "noise_seed": 1})

@@ -225,7 +225,7 @@ def log_rate(sc: Scenario, log_rate_hz: float | None, control_period_s: float) -
     """The effective logging rate [Hz] and a note when the asked one is above the control rate."""
     key = "log_rate_hz"
     if log_rate_hz is None:
-        key, log_rate_hz = "recording.log_rate_hz", sc.recording.get("log_rate_hz", 100.0)
+        key, log_rate_hz = "recording.log_rate_hz", sc.recording.log_rate_hz
     try:
         rate = float(log_rate_hz)
     except (TypeError, ValueError):
@@ -360,7 +360,7 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
         raise ConfigError("figures are files: give out=DIR as well", key="figures")
     rate, rate_notes = None, []
     if formats or log_rate_hz is not None:  # a rate given is checked even when nothing is recorded
-        rate, rate_notes = log_rate(sc, log_rate_hz, sc.simulation["control_period_s"])
+        rate, rate_notes = log_rate(sc, log_rate_hz, sc.simulation.control_period_s)
         rate = rate if formats else None
     if "mujoco" in engines:
         from wmr_mj.engines import get_engine

@@ -61,7 +61,7 @@ def corner_sampling(name: str, K, joint_box: dict) -> dict:
     from wmr_mj.design.robust_models import grid_models
 
     sc = load_scenario(name)
-    Tc = sc.simulation["control_period_s"]
+    Tc = sc.simulation.control_period_s
     w = design_models(sc).nominal.q2dot
     names = list(joint_box)
     rows = []
@@ -202,6 +202,6 @@ def compute(quiet: bool = True, scenarios=SCENARIOS, with_corners: bool = True,
             gains[g] = {k: row[k] for k in ("lmi", "lmi_wall_time_s", "initial_feedback_v", "runs", "corner_runs")
                         if k in row}
         out["scenarios"][name] = {"gains": gains, "paper": {k: sc.paper.get(k) for k in ("gamma",)},
-                                  "F_abscissa": float(np.max(np.linalg.eigvals(np.asarray(sc.design["F"])).real))}
+                                  "F_abscissa": float(np.max(np.linalg.eigvals(np.asarray(sc.design.F)).real))}
     data = add_corner_sampling(jsonable(out))
     return CertificatesStudy(data["options"], data["scenarios"], time.perf_counter() - t0)

@@ -165,7 +165,7 @@ def run_with(scenario, engine: str, duration_s: float, **sections) -> dict:
 def _fine(scenario, substeps: int = 4):
     """The scenario at physics step ``T_c / substeps`` (T_c / 4: the converged MuJoCo verdict of
     docs/control-rate.md)."""
-    tc = scenario.simulation["control_period_s"]
+    tc = scenario.simulation.control_period_s
     return scenario.with_overrides(simulation={"physics_timestep_s": tc / substeps})
 
 
@@ -185,7 +185,7 @@ def _inductance_setting(scenario):
     q2dot, K = _nominal(scenario)
     plant = sc.plant_params
     R = float(np.mean(plant.R_a_ohm))
-    tc = sc.simulation["control_period_s"]
+    tc = sc.simulation.control_period_s
 
     def rho(tau_s):
         A, B = linear_error_model(plant, q2dot[::POINT_STRIDE], tau_s * R)
@@ -219,7 +219,7 @@ def _delay_setting(scenario):
     sc = _fine(scenario)
     q2dot, K = _nominal(scenario)
     A, B = linear_error_model(sc.plant_params, q2dot[::POINT_STRIDE])
-    h = sc.simulation["control_period_s"] / 4
+    h = sc.simulation.control_period_s / 4
     sampled = sampled_models(A, B, h)
 
     def rho(kind, j):

@@ -83,7 +83,7 @@ class ClosedLoopSetup:
     @property
     def physics_timestep_s(self) -> float:
         """Physics (integration) step [s], from the scenario."""
-        return self.scenario.simulation["physics_timestep_s"]
+        return self.scenario.simulation.physics_timestep_s
 
     @property
     def duration_s(self) -> float:
@@ -117,22 +117,22 @@ class ClosedLoopSetup:
     @property
     def actuation_delay_steps(self) -> int:
         """Physics steps between a commanded voltage and the motors seeing it."""
-        return int(round(self.scenario.simulation.get("actuation_delay_s", 0.0) / self.physics_timestep_s))
+        return int(round(self.scenario.simulation.actuation_delay_s / self.physics_timestep_s))
 
     @property
     def sensing_delay_steps(self) -> int:
         """Physics steps between the encoders' reading and the controller seeing it."""
-        return int(round(self.scenario.simulation.get("sensing_delay_s", 0.0) / self.physics_timestep_s))
+        return int(round(self.scenario.simulation.sensing_delay_s / self.physics_timestep_s))
 
     @property
     def voltage_resolution_v(self) -> float | None:
         """Quantum of the commanded voltage [V] (PWM resolution), or None."""
-        return self.scenario.controller.get("voltage_resolution_v")
+        return self.scenario.controller.voltage_resolution_v
 
     @property
     def supply_voltage_v(self) -> float | None:
         """The amplifier's supply [V] (``[controller] supply_voltage_v``: MuJoCo's ``ctrlrange``), or None."""
-        return self.scenario.controller.get("supply_voltage_v")
+        return self.scenario.controller.supply_voltage_v
 
     @property
     def gravity_mps2(self) -> tuple[float, float, float]:
@@ -146,23 +146,23 @@ class ClosedLoopSetup:
         sc = self.scenario
         t = sc.terrain
         return bool(not self.plant.nominal or self.actuation_delay_steps or self.sensing_delay_steps
-                    or self.voltage_resolution_v or t.get("slope_rad") or t.get("gravity_mps2") is not None
-                    or t.get("rough") is not None or t.get("patches"))
+                    or self.voltage_resolution_v or t.slope_rad or t.gravity_mps2 is not None
+                    or t.rough is not None or t.patches)
 
     def plant_description(self) -> dict:
         """Which plant ran: its parameters, the ground and the timing (recorded with every run)."""
         sc = self.scenario
         t = sc.terrain
         terrain = {"gravity_mps2": list(self.gravity_mps2)}
-        if t.get("slope_rad"):
-            terrain.update(slope_rad=t["slope_rad"], slope_direction_rad=t.get("slope_direction_rad", 0.0))
-        if t.get("rough") is not None:
-            terrain["rough"] = dict(t["rough"])
-        if t.get("patches"):
-            terrain["patches"] = [dict(x) for x in t["patches"]]
+        if t.slope_rad:
+            terrain.update(slope_rad=t.slope_rad, slope_direction_rad=t.slope_direction_rad)
+        if t.rough is not None:
+            terrain["rough"] = t.rough.model_dump(exclude_none=True)
+        if t.patches:
+            terrain["patches"] = [x.model_dump(exclude_none=True) for x in t.patches]
         return {**self.plant.describe(), "terrain": terrain,
-                "actuation_delay_s": sc.simulation.get("actuation_delay_s", 0.0),
-                "sensing_delay_s": sc.simulation.get("sensing_delay_s", 0.0),
+                "actuation_delay_s": sc.simulation.actuation_delay_s,
+                "sensing_delay_s": sc.simulation.sensing_delay_s,
                 "voltage_resolution_v": self.voltage_resolution_v,
                 "design_robot_is_plant": bool(self.plant.nominal)}
 
@@ -190,26 +190,26 @@ def build_closed_loop(scenario: Scenario, emit_warnings: bool = True, kind: str 
     """Precompute the reference, the design and the controller of ``scenario`` (``kind``: another controller
     than ``[controller] kind``, e.g. for the league, or a controller class)."""
     sim = scenario.simulation
-    Tc = sim["control_period_s"]
+    Tc = sim.control_period_s
     reference = build_reference(scenario)
     ticks = reference.sample(control_ticks(scenario))
     msgs = []
     hc = given_heading_check(scenario, reference, ticks)
-    if hc is not None and not hc.agrees and sim.get("initial_heading") == "given":
+    if hc is not None and not hc.agrees and sim.initial_heading == "given":
         # a run started on the printed heading (asked for): say how far it is from the path's
         msgs.append(f"reference: the run starts on the printed heading (simulation.initial_heading = 'given'); "
                     f"{hc.message}")
     report = design_for(scenario, reference)
     model = ReducedModel(scenario.robot, scenario.model_variant)
-    ticks, v_ff = _in_one_block(ticks, feedforward_voltages(model, scenario.controller["feedforward"], ticks))
+    ticks, v_ff = _in_one_block(ticks, feedforward_voltages(model, scenario.controller.feedforward, ticks))
     context = build_context(scenario, ticks, model, report, v_ff)
-    kind = scenario.controller.get("kind", "sqs") if kind is None else kind
+    kind = scenario.controller.kind if kind is None else kind
     controller = make_controller(scenario, context, kind)
-    pose0 = ticks.pose[0] + np.array([sim["initial_offset_x_m"], sim["initial_offset_y_m"], sim["initial_offset_phi_rad"]])
-    if sim.get("initial_heading") == "given":
+    pose0 = ticks.pose[0] + np.array([sim.initial_offset_x_m, sim.initial_offset_y_m, sim.initial_offset_phi_rad])
+    if sim.initial_heading == "given":
         # the printed heading at t = 0 instead of the feasible one (same branch: they differ by < pi/2)
         given0 = float(np.asarray(reference.shape.given_heading(np.array([0.0])))[0])
-        pose0[2] = ticks.phi[0] + float(wrap_angle(given0 - ticks.phi[0])) + sim["initial_offset_phi_rad"]
+        pose0[2] = ticks.phi[0] + float(wrap_angle(given0 - ticks.phi[0])) + sim.initial_offset_phi_rad
     if emit_warnings:
         for m in msgs:
             warnings.warn(m, stacklevel=2)

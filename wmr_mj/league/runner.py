@@ -56,7 +56,7 @@ def kind_label(kind: str) -> str:
 def league_scenario(scenario: Scenario, kind: str) -> Scenario:
     """``scenario`` with controller ``kind``, and odometry when it has no pose sensor."""
     over: dict = {"controller": {"kind": kind}}
-    if scenario.sensors.get("pose", "none") == "none":
+    if scenario.sensors.pose == "none":
         over["sensors"] = {"pose": "odometry"}
     return scenario.with_overrides(**over)
 
@@ -109,7 +109,7 @@ def league_entries(scenarios: list[tuple[Scenario, list[str]]], controllers: lis
     for sc, engines in scenarios:
         for kind in controllers:
             lsc = league_scenario(sc, kind)
-            controller_class(lsc.controller["kind"], lsc)  # the kind as resolved (a file: against the cwd)
+            controller_class(lsc.controller.kind, lsc)  # the kind as resolved (a file: against the cwd)
             d = None if out is None else entry_dir(Path(out), sc.name, kind)
             out_entries.append(LeagueEntry(len(out_entries), lsc, kind, tuple(engines), d,
                                            tuple(formats) if d is not None else (), log_rate_hz))
@@ -137,7 +137,7 @@ def run_entry(entry: LeagueEntry, progress: bool = False) -> dict:
         series[engine] = ts
         rows.append(LeagueRow(
             scenario=sc.name, description=sc.description, controller=entry.kind, engine=engine,
-            sensors=sc.sensors.get("pose", "none"), metrics=metrics, certificate=cert,
+            sensors=sc.sensors.pose, metrics=metrics, certificate=cert,
             params=jsonable(ts.info.get("extras", {}).get("controller_params", {})),
             dir=str(entry.dir) if entry.dir is not None else None,
             stop_reason=str(ts.info.get("stop_reason", "") or "")).as_dict())
@@ -201,10 +201,10 @@ def run_league(scenarios: list[tuple[Scenario, list[str]]], controllers: list[st
 def _write_side_by_side(path: Path, scenario: Scenario, series: list, log_rate_hz) -> None:
     """Every controller's robot of a scenario in one Rerun recording (a LogPlan per ``<controller>_<engine>``)."""
     from wmr_mj.plant.geometry import robot_geometry
-    from wmr_mj.recording.frames import DEFAULT_LOG_RATE_HZ, LogPlan
+    from wmr_mj.recording.frames import LogPlan
     from wmr_mj.recording.rerun_writer import write_rrd
 
-    rate = float(scenario.recording.get("log_rate_hz", DEFAULT_LOG_RATE_HZ) if log_rate_hz is None else log_rate_hz)
+    rate = float(scenario.recording.log_rate_hz if log_rate_hz is None else log_rate_hz)
     plans = [p for p in (LogPlan(ts, rate) for ts in series) if p.n_logged]
     if plans:
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -23,8 +23,12 @@ from wmr_mj.scenario.consistency import check_consistency
 from wmr_mj.scenario.controller_checks import check_controller_and_sensors
 from wmr_mj.scenario.controller_section import absolute_file_kind
 from wmr_mj.scenario.messages import config_error
-from wmr_mj.scenario.plant_section import plant_params
-from wmr_mj.scenario.sections import SECTION_MODELS, SHAPE_MODELS, ScenarioFile
+from wmr_mj.scenario.mujoco_section import MujocoSection
+from wmr_mj.scenario.plant_section import MotorSection, PlantSection, plant_params
+from wmr_mj.scenario.sections import (SECTION_MODELS, SHAPE_MODELS, ControllerSection, DesignSection, RecordingSection,
+                                      ReferenceSection, ScenarioFile, SimulationSection)
+from wmr_mj.scenario.sensors_section import SensorsSection
+from wmr_mj.scenario.terrain_section import TerrainSection
 from wmr_mj.shipped import not_shipped, shipped_dir
 
 __all__ = ["Scenario", "load_scenario", "packaged_scenario", "validate", "deep_merge", "DEFAULT_SCENARIO",
@@ -39,8 +43,10 @@ SECTIONS: dict[str, tuple[str, ...]] = {
     **{s: tuple(m.model_fields) for s, m in SECTION_MODELS.items()},
     "reference": tuple(dict.fromkeys(k for m in SHAPE_MODELS.values() for k in m.model_fields)),
 }
+#: Sections the Scenario holds as their validated models (the others as dicts).
+_TYPED = ("reference", "simulation", "design", "controller", "mujoco", "recording", "sensors", "terrain", "plant", "motor")
 #: Keys whose values are matrices (kept as numpy arrays in the Scenario).
-_MATRICES = {"design": ("F", "Q0", "R"), "paper": ("W", "K")}
+_MATRICES = {"paper": ("W", "K")}
 
 
 @dataclass(frozen=True)
@@ -56,7 +62,20 @@ class Scenario:
         The file's text (recorded with every run).
     robot : RobotParams
     model_variant : str
-    reference, simulation, design, controller, paper, mujoco, recording, plant, motor, terrain, sensors : dict
+    reference : CircleReference, EllipseReference, LemniscateReference or LineReference
+        The model of the reference's ``shape``.
+    simulation : SimulationSection
+    design : DesignSection
+        Its matrices F, Q0, R are lists of rows (``np.asarray`` gives the arrays).
+    controller : ControllerSection
+    mujoco : MujocoSection
+    recording : RecordingSection
+    sensors : SensorsSection
+    terrain : TerrainSection
+    plant, motor : PlantSection, MotorSection
+        Validated sections (frozen pydantic models; read their keys as attributes, every default
+        is the schema's).
+    paper : dict
         Validated sections with defaults filled in (optional keys without a default are absent);
         matrices are numpy arrays.
     plant_params : PlantParams
@@ -71,32 +90,31 @@ class Scenario:
     text: str
     robot: RobotParams
     model_variant: str
-    reference: dict
-    simulation: dict
-    design: dict
-    controller: dict
+    reference: ReferenceSection
+    simulation: SimulationSection
+    design: DesignSection
+    controller: ControllerSection
     paper: dict
-    mujoco: dict
-    recording: dict
-    plant: dict = field(default_factory=dict)
-    motor: dict = field(default_factory=dict)
-    terrain: dict = field(default_factory=dict)
+    mujoco: MujocoSection
+    recording: RecordingSection
+    plant: PlantSection = field(default_factory=PlantSection)
+    motor: MotorSection = field(default_factory=MotorSection)
+    terrain: TerrainSection = field(default_factory=TerrainSection)
     plant_params: PlantParams | None = None
     description: str = ""
     raw: dict = field(default_factory=dict, repr=False)
-    sensors: dict = field(default_factory=lambda: {"pose": "none"})
+    sensors: SensorsSection = field(default_factory=SensorsSection)
 
     @property
     def design_variant(self) -> str:
         """The reduced-model variant the design linearises."""
-        v = self.design["model_variant"]
+        v = self.design.model_variant
         return self.model_variant if v == "same" else v
 
     @property
     def shape_kwargs(self) -> dict:
         """The parameters of the reference's shape (keyword arguments of its path class)."""
-        common = ("shape", "given_heading", "warmup_s")
-        return {k: v for k, v in self.reference.items() if k not in common}
+        return self.reference.model_dump(exclude={"shape", "given_heading", "warmup_s"})
 
     def with_overrides(self, **sections: dict) -> "Scenario":
         """A copy with some keys of some sections replaced, on top of every override this scenario
@@ -147,6 +165,7 @@ def validate(raw: dict, path: Path | None = None, text: str = "") -> Scenario:
     except ValidationError as e:
         raise _schema_error(e) from None
     sections = {s: getattr(f, s).model_dump(exclude_none=True) for s in [*SECTION_MODELS, "reference"]}
+    sections.update({s: getattr(f, s) for s in _TYPED})
     for s, keys in _MATRICES.items():
         for k in keys:
             if k in sections[s]:
@@ -157,12 +176,12 @@ def validate(raw: dict, path: Path | None = None, text: str = "") -> Scenario:
     robot = RobotParams().with_overrides(robot_given) if robot_given else RobotParams()
     return Scenario(
         name=f.name or (path.stem if path else "scenario"), path=path, text=text, robot=robot,
-        model_variant=sections["model"]["variant"], reference=sections["reference"],
-        simulation=sections["simulation"], design=sections["design"], controller=sections["controller"],
-        paper=sections["paper"], mujoco=sections["mujoco"], recording=sections["recording"],
-        plant=sections["plant"], motor=sections["motor"], terrain=sections["terrain"],
-        plant_params=plant_params(robot, sections["plant"], sections["motor"]),
-        description=f.description, raw=copy.deepcopy(raw), sensors=sections["sensors"])
+        model_variant=sections["model"]["variant"], reference=f.reference,
+        simulation=f.simulation, design=f.design, controller=f.controller,
+        paper=sections["paper"], mujoco=f.mujoco, recording=f.recording,
+        plant=f.plant, motor=f.motor, terrain=f.terrain,
+        plant_params=plant_params(robot, f.plant, f.motor),
+        description=f.description, raw=copy.deepcopy(raw), sensors=f.sensors)
 
 
 def packaged_scenario(name: str) -> Path:

@@ -27,7 +27,7 @@ def ellipse_run(ellipse_setup):
 def test_paper_circle_tracks_to_one_twentieth_of_paper(circle_run, circle_scenario):
     m = run_metrics(circle_run, 0.0)
     assert circle_run.completed and m["sim_time_s"] == pytest.approx(50.0)
-    assert m["max_dist_m"] <= circle_scenario.paper["max_dist_m"] / 20  # 11.5 mm: 1/20 of the paper's figure
+    assert m["max_dist_m"] <= circle_scenario.paper.max_dist_m / 20  # 11.5 mm: 1/20 of the paper's figure
     assert 1e-6 < m["max_dist_m"] < 1e-3  # regression bound: 0.12 mm measured (eq. 28 counts c twice)
     # wheel errors stay small all along
     assert np.max(np.abs(circle_run.q2 - circle_run.q2_ref)) < 1e-3
@@ -36,7 +36,7 @@ def test_paper_circle_tracks_to_one_twentieth_of_paper(circle_run, circle_scenar
 def test_paper_ellipse_tracks_to_one_twentieth_of_paper(ellipse_run, ellipse_scenario):
     m = run_metrics(ellipse_run, 0.0)
     assert ellipse_run.completed
-    assert m["max_dist_m"] <= ellipse_scenario.paper["max_dist_m"] / 20  # 19 mm: 1/20 of the paper's figure
+    assert m["max_dist_m"] <= ellipse_scenario.paper.max_dist_m / 20  # 19 mm: 1/20 of the paper's figure
     assert 1e-5 < m["max_dist_m"] < 2e-3  # regression bound: 0.66 mm measured
     # the ellipse needs far more than a 48 V supply on the paper's motor
     assert m["max_abs_voltage_v"] > 100.0
@@ -124,4 +124,4 @@ def test_printed_start_heading_reproduces_paper_circle_errors(circle_scenario):
     m = run_metrics(AnalyticEngine().run(setup), 0.0)
     paper = circle_scenario.paper
     for key in ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m"):
-        assert m[key] == pytest.approx(paper[key], rel=0.05), key
+        assert m[key] == pytest.approx(getattr(paper, key), rel=0.05), key

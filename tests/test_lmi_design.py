@@ -43,8 +43,8 @@ def test_paper_gain_decay_rate_and_paper_W(circle):
     # the paper's printed W: a certificate on the corrected model, with a much smaller decay rate
     from controllers import gain_from_W
 
-    Wp = sc.paper["W"]
-    Kp = gain_from_W(Wp, sc.paper["gamma"], rep.design.B)
+    Wp = np.asarray(sc.paper.W)
+    Kp = gain_from_W(Wp, sc.paper.gamma, rep.design.B)
     n = models.nominal
     a_paper = float(np.min(decay_rate_of(np.linalg.inv(Wp), n.A - n.B @ Kp)))
     assert a_paper == pytest.approx(1.575, abs=2e-3)

@@ -102,10 +102,10 @@ def test_paper_scenarios_use_the_printed_robot_and_design(name):
     np.testing.assert_array_equal(sc.design.F, F)
     np.testing.assert_array_equal(sc.design.Q0, Q0)
     np.testing.assert_array_equal(sc.design.R, np.eye(2))
-    np.testing.assert_array_equal(sc.paper["W"], W_PRINTED)
+    np.testing.assert_array_equal(sc.paper.W, W_PRINTED)
     gamma, K = (GAMMA_CIRCLE, K_CIRCLE) if name == "paper_circle" else (GAMMA_ELLIPSE, K_ELLIPSE)
-    assert sc.design.gamma == gamma and sc.paper["gamma"] == gamma
-    np.testing.assert_array_equal(sc.paper["K"], K)
+    assert sc.design.gamma == gamma and sc.paper.gamma == gamma
+    np.testing.assert_array_equal(sc.paper.K, K)
     assert sc.design.n_points == 500 and sc.simulation.duration_s == 50.0
 
 

@@ -168,7 +168,7 @@ def test_loads_share_no_mutable_state():
     with pytest.raises(ValidationError, match="frozen"):
         a.plant.robot.m_p_kg = 1.0           # the schema's default (empty) table
     a.design.F[0][0] = 0.0
-    a.paper["W"][0, 0] = 0.0
+    a.paper.W[0][0] = 0.0
     derived = b.with_overrides(simulation={"duration_s": 2.0}, plant={"payload_kg": 3.0})
     derived.plant.payload_com_m[1] = 9.0
     derived.raw["simulation"]["duration_s"] = 7.0
@@ -180,7 +180,7 @@ def test_loads_share_no_mutable_state():
         assert sc.simulation.duration_s == 50.0 and sc.raw["simulation"]["duration_s"] == 50.0
         assert sc.plant.payload_com_m == [0.166, 0.0, 0.224] and sc.plant.robot.model_dump(exclude_none=True) == {}
         assert sc.design.F == [[-17.0, 0.8], [-10.0, -12.0]]
-        assert sc.paper["W"][0, 0] == 0.5546
+        assert sc.paper.W[0][0] == 0.5546
     assert derived.simulation.duration_s == 2.0 and derived.plant.payload_kg == 3.0
 
 

@@ -53,7 +53,7 @@ def test_W_structural_identities(circle_report, circle_scenario):
 def test_symmetric_Q0_that_reproduces_paper_W(circle_report, circle_scenario):
     """The printed W1 satisfies the Lyapunov equation for Q0* = F W1 + W1 F^T, not for the printed Q0;
     designing with Q0* reproduces the printed W to its printed precision."""
-    Wp = circle_scenario.paper["W"]
+    Wp = np.asarray(circle_scenario.paper.W)
     Q0star = circle_report.Q0_reproducing_paper_W
     assert np.allclose(Q0star, Q0star.T, atol=2e-3)
     assert Q0star[0, 1] == pytest.approx(16.33, abs=0.01)

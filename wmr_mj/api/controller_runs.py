@@ -148,7 +148,7 @@ def run_controllers(scenario: ScenarioLike | None, controllers: Iterable[str] | 
     for m in notes:  # a rate above the control rate: every tick is logged
         warnings.warn(m, WmrWarning, stacklevel=2)
     league_entries([(sc, engines)], kinds)  # every controller's class found and checked before any folder
-    paper = {k: sc.paper[k] for k in ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m") if k in sc.paper}
+    paper = {k: getattr(sc.paper, k) for k in ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m") if getattr(sc.paper, k) is not None}
     root = None if folder is None else folder.claim()
     interrupted = False
     try:

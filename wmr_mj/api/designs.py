@@ -141,9 +141,10 @@ class Design:
 
     def _paper(self) -> dict:
         rep, d, p = self.report, self.report.design, self.scenario.paper
-        paper = {k: p[k] for k in ("W", "K", "gamma") if k in p}
-        if "K" in p and np.any(np.abs(p["K"]) > 1e-9):
-            Kp = p["K"]
+        printed = {"W": p.W, "K": p.K, "gamma": p.gamma}
+        paper = {k: (v if k == "gamma" else np.asarray(v, float)) for k, v in printed.items() if v is not None}
+        if "K" in paper and np.any(np.abs(paper["K"]) > 1e-9):
+            Kp = paper["K"]
             nz = np.abs(Kp) > 1e-9
             rel = np.abs(d.K - Kp)[nz] / np.abs(Kp)[nz]
             paper["K_max_rel_diff"] = float(rel.max())

@@ -382,7 +382,8 @@ def run(scenario: ScenarioLike | None = None, engine: Literal["analytic", "mujoc
         raise
     series = {n: Series.from_timeseries(ts) for n, (ts, _) in results.items()}
     r = Run(scenario=sc, engine=engine, engines=list(results), metrics={n: m for n, (_, m) in results.items()},
-            series=series, paper={k: sc.paper[k] for k in ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m") if k in sc.paper},
+            series=series, paper={k: getattr(sc.paper, k) for k in ("max_abs_ex_m", "max_abs_ey_m", "max_dist_m")
+                   if getattr(sc.paper, k) is not None},
             log_rate_hz=rate, warnings=msgs, timeseries={n: ts for n, (ts, _) in results.items()}, setup=setup)
     diverged = r.diverged
     if diverged:

@@ -130,7 +130,7 @@ def compute(quiet: bool = True, scenarios=SCENARIOS, with_corners: bool = True) 
                                       "max_dist_m": r["metrics"]["max_dist_m"]} for r in rows if not r["inside"]],
                 }
             gains[g] = row
-        out["scenarios"][name] = {"gains": gains, "paper": {k: sc.paper.get(k) for k in ("gamma",)},
+        out["scenarios"][name] = {"gains": gains, "paper": {"gamma": sc.paper.gamma},
                                   "F_abscissa": float(np.max(np.linalg.eigvals(np.asarray(sc.design.F)).real))}
     return add_corner_sampling(jsonable(out))
 

@@ -65,7 +65,8 @@ def collect(keep_series: bool = False, progress=None) -> dict:
         results[n] = r
         rep = design_for(sc)
         cp = rep.certificates["paper"]
-        d = {"paper": {k: (np.asarray(v).tolist() if k in ("W", "K") else v) for k, v in sc.paper.items()},
+        d = {"paper": {k: (np.asarray(v, float).tolist() if k in ("W", "K") else v)
+                       for k, v in sc.paper.model_dump(exclude_none=True).items()},
              "closed_loop": {"analytic": _no_wall(r["closed_loop"]["analytic"]),
                              "mujoco": _no_wall(r["closed_loop"]["mujoco"]),
                              "physics_added": r["closed_loop"]["physics_added"]},
@@ -73,9 +74,9 @@ def collect(keep_series: bool = False, progress=None) -> dict:
              "certificate_paper_W": {v: float(c.max_eig) for v, c in cp.items()},
              "n_points": int(cp["corrected"].n_points),
              "gamma": float(rep.design.gamma),
-             "K_rel_ours": _krel(rep.design.K, sc.paper["K"]),
-             "K_rel_from_printed_W": _krel(rep.paper_K_from_W, sc.paper["K"]),
-             "W_condition_number": float(np.linalg.cond(np.asarray(sc.paper["W"], float))),
+             "K_rel_ours": _krel(rep.design.K, sc.paper.K),
+             "K_rel_from_printed_W": _krel(rep.paper_K_from_W, sc.paper.K),
+             "W_condition_number": float(np.linalg.cond(np.asarray(sc.paper.W, float))),
              "gear_ratio": float(sc.robot.N)}
         if n == "paper_circle":
             data["structural"] = r["structural"]

@@ -135,9 +135,9 @@ def lmi_report(scenario, report: DesignReport, method: str | None = None, option
     nom = models.nominal
     W_alpha = float(np.min(decay_rate_of(np.linalg.inv(W), nom.A - nom.B @ K)))
     paper_alpha = {}
-    if "W" in scenario.paper and "gamma" in scenario.paper:
-        Wp = scenario.paper["W"]
-        Kp = gain_from_W(Wp, scenario.paper["gamma"], report.design.B)
+    if scenario.paper.W is not None and scenario.paper.gamma is not None:
+        Wp = np.asarray(scenario.paper.W, float)
+        Kp = gain_from_W(Wp, scenario.paper.gamma, report.design.B)
         for v in VARIANTS:
             lin = linearise(ReducedModel(scenario.robot, v), nom.t, nom.q2dot)
             paper_alpha[v] = float(np.min(decay_rate_of(np.linalg.inv(Wp), lin.A - lin.B @ Kp)))

@@ -97,9 +97,9 @@ def design_for(scenario: Scenario, reference: Reference | None = None) -> Design
     Kp = None
     Q0p = None
     paper_range = {}
-    if "W" in paper and "gamma" in paper:
-        Wp = paper["W"]
-        Kp = gain_from_W(Wp, paper["gamma"], design.B)
+    if paper.W is not None and paper.gamma is not None:
+        Wp = np.asarray(paper.W, float)
+        Kp = gain_from_W(Wp, paper.gamma, design.B)
         for v, nom in nominal_by.items():
             certs["paper"][v] = certify(Wp, Kp, list(nom.A), list(nom.B))
             gi = gamma_bounds(Wp, list(nom.A), list(nom.E), 2)

@@ -9,7 +9,7 @@ import numpy as np
 
 from wmr_mj.errors import ConfigError
 from wmr_mj.scenario.plant_section import check_plant
-from wmr_mj.scenario.sections import DesignSection, ReferenceSection, SimulationSection
+from wmr_mj.scenario.sections import DesignSection, PaperSection, ReferenceSection, SimulationSection
 from wmr_mj.scenario.terrain_section import check_terrain
 
 __all__ = ["check_consistency", "MAX_TICKS"]
@@ -65,15 +65,15 @@ def _check_design(des: DesignSection) -> None:
         raise ConfigError("design.F: eigenvalues too far apart (ratio of real parts > 1e9)")
 
 
-def _check_paper(pap: dict) -> None:
-    if "W" in pap:
-        W = pap["W"]
+def _check_paper(pap: PaperSection) -> None:
+    if pap.W is not None:
+        W = np.asarray(pap.W, float)
         if np.max(np.abs(W - W.T)) > 1e-9 * np.max(np.abs(W)) or np.min(np.linalg.eigvalsh(0.5 * (W + W.T))) <= 0:
             raise ConfigError("paper.W: must be symmetric positive definite (the paper's W is)")
 
 
 def check_consistency(sections: dict) -> None:
-    """Check the validated sections (models, or dicts with matrices as arrays) of one scenario together."""
+    """Check the validated sections (models) of one scenario together."""
     _check_reference(sections["reference"], sections["simulation"])
     _check_timing(sections["simulation"])
     _check_design(sections["design"])

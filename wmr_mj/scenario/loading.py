@@ -25,8 +25,8 @@ from wmr_mj.scenario.controller_section import absolute_file_kind
 from wmr_mj.scenario.messages import config_error
 from wmr_mj.scenario.mujoco_section import MujocoSection
 from wmr_mj.scenario.plant_section import MotorSection, PlantSection, plant_params
-from wmr_mj.scenario.sections import (SECTION_MODELS, SHAPE_MODELS, ControllerSection, DesignSection, RecordingSection,
-                                      ReferenceSection, ScenarioFile, SimulationSection)
+from wmr_mj.scenario.sections import (SECTION_MODELS, SHAPE_MODELS, ControllerSection, DesignSection, PaperSection,
+                                      RecordingSection, ReferenceSection, ScenarioFile, SimulationSection)
 from wmr_mj.scenario.sensors_section import SensorsSection
 from wmr_mj.scenario.terrain_section import TerrainSection
 from wmr_mj.shipped import not_shipped, shipped_dir
@@ -44,7 +44,7 @@ SECTIONS: dict[str, tuple[str, ...]] = {
     "reference": tuple(dict.fromkeys(k for m in SHAPE_MODELS.values() for k in m.model_fields)),
 }
 #: Sections the Scenario holds as their validated models (the others as dicts).
-_TYPED = ("reference", "simulation", "design", "controller", "mujoco", "recording", "sensors", "terrain", "plant", "motor")
+_TYPED = ("reference", "simulation", "design", "paper", "controller", "mujoco", "recording", "sensors", "terrain", "plant", "motor")
 #: Keys whose values are matrices (kept as numpy arrays in the Scenario).
 _MATRICES = {"paper": ("W", "K")}
 
@@ -67,6 +67,8 @@ class Scenario:
     simulation : SimulationSection
     design : DesignSection
         Its matrices F, Q0, R are lists of rows (``np.asarray`` gives the arrays).
+    paper : PaperSection
+        The printed values (None where the paper prints none); W and K are lists of rows.
     controller : ControllerSection
     mujoco : MujocoSection
     recording : RecordingSection
@@ -94,7 +96,7 @@ class Scenario:
     simulation: SimulationSection
     design: DesignSection
     controller: ControllerSection
-    paper: dict
+    paper: PaperSection
     mujoco: MujocoSection
     recording: RecordingSection
     plant: PlantSection = field(default_factory=PlantSection)
@@ -178,7 +180,7 @@ def validate(raw: dict, path: Path | None = None, text: str = "") -> Scenario:
         name=f.name or (path.stem if path else "scenario"), path=path, text=text, robot=robot,
         model_variant=sections["model"]["variant"], reference=f.reference,
         simulation=f.simulation, design=f.design, controller=f.controller,
-        paper=sections["paper"], mujoco=f.mujoco, recording=f.recording,
+        paper=f.paper, mujoco=f.mujoco, recording=f.recording,
         plant=f.plant, motor=f.motor, terrain=f.terrain,
         plant_params=plant_params(robot, f.plant, f.motor),
         description=f.description, raw=copy.deepcopy(raw), sensors=f.sensors)

@@ -13,7 +13,6 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 from pydantic import ValidationError
 
 from wmr_mj.errors import ConfigError
@@ -43,10 +42,6 @@ SECTIONS: dict[str, tuple[str, ...]] = {
     **{s: tuple(m.model_fields) for s, m in SECTION_MODELS.items()},
     "reference": tuple(dict.fromkeys(k for m in SHAPE_MODELS.values() for k in m.model_fields)),
 }
-#: Sections the Scenario holds as their validated models (the others as dicts).
-_TYPED = ("reference", "simulation", "design", "paper", "controller", "mujoco", "recording", "sensors", "terrain", "plant", "motor")
-#: Keys whose values are matrices (kept as numpy arrays in the Scenario).
-_MATRICES = {"paper": ("W", "K")}
 
 
 @dataclass(frozen=True)
@@ -75,11 +70,9 @@ class Scenario:
     sensors : SensorsSection
     terrain : TerrainSection
     plant, motor : PlantSection, MotorSection
-        Validated sections (frozen pydantic models; read their keys as attributes, every default
-        is the schema's).
-    paper : dict
-        Validated sections with defaults filled in (optional keys without a default are absent);
-        matrices are numpy arrays.
+        The validated sections: frozen pydantic models of :mod:`wmr_mj.scenario.sections`, read as
+        attributes (``scenario.simulation.duration_s``); every default is the schema's, an optional key
+        left out is None. ``model_dump()`` gives a section's table where one is written out.
     plant_params : PlantParams
         The real robot: the design ``robot`` with the ``[plant]`` and ``[motor]`` differences
         (``plant_params.nominal`` when there are none).
@@ -166,19 +159,14 @@ def validate(raw: dict, path: Path | None = None, text: str = "") -> Scenario:
         f = ScenarioFile.model_validate(data)
     except ValidationError as e:
         raise _schema_error(e) from None
-    sections = {s: getattr(f, s).model_dump(exclude_none=True) for s in [*SECTION_MODELS, "reference"]}
-    sections.update({s: getattr(f, s) for s in _TYPED})
-    for s, keys in _MATRICES.items():
-        for k in keys:
-            if k in sections[s]:
-                sections[s][k] = np.array(sections[s][k], dtype=float)
+    sections = {s: getattr(f, s) for s in [*SECTION_MODELS, "reference"]}
     check_consistency(sections)
     check_controller_and_sensors(sections)
     robot_given = {k: v for k, v in (raw.get("robot") or {}).items()}
     robot = RobotParams().with_overrides(robot_given) if robot_given else RobotParams()
     return Scenario(
         name=f.name or (path.stem if path else "scenario"), path=path, text=text, robot=robot,
-        model_variant=sections["model"]["variant"], reference=f.reference,
+        model_variant=f.model.variant, reference=f.reference,
         simulation=f.simulation, design=f.design, controller=f.controller,
         paper=f.paper, mujoco=f.mujoco, recording=f.recording,
         plant=f.plant, motor=f.motor, terrain=f.terrain,

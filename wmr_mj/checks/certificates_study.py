@@ -201,7 +201,7 @@ def compute(quiet: bool = True, scenarios=SCENARIOS, with_corners: bool = True,
                 }
             gains[g] = {k: row[k] for k in ("lmi", "lmi_wall_time_s", "initial_feedback_v", "runs", "corner_runs")
                         if k in row}
-        out["scenarios"][name] = {"gains": gains, "paper": {k: sc.paper.get(k) for k in ("gamma",)},
+        out["scenarios"][name] = {"gains": gains, "paper": {"gamma": sc.paper.gamma},
                                   "F_abscissa": float(np.max(np.linalg.eigvals(np.asarray(sc.design.F)).real))}
     data = add_corner_sampling(jsonable(out))
     return CertificatesStudy(data["options"], data["scenarios"], time.perf_counter() - t0)

@@ -13,7 +13,6 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 from pydantic import ValidationError
 
 from wmr_mj.errors import ConfigError
@@ -25,8 +24,8 @@ from wmr_mj.scenario.controller_section import absolute_file_kind
 from wmr_mj.scenario.messages import config_error
 from wmr_mj.scenario.mujoco_section import MujocoSection
 from wmr_mj.scenario.plant_section import MotorSection, PlantSection, plant_params
-from wmr_mj.scenario.sections import (SECTION_MODELS, SHAPE_MODELS, ControllerSection, DesignSection, RecordingSection,
-                                      ReferenceSection, ScenarioFile, SimulationSection)
+from wmr_mj.scenario.sections import (SECTION_MODELS, SHAPE_MODELS, ControllerSection, DesignSection, PaperSection,
+                                      RecordingSection, ReferenceSection, ScenarioFile, SimulationSection)
 from wmr_mj.scenario.sensors_section import SensorsSection
 from wmr_mj.scenario.terrain_section import TerrainSection
 from wmr_mj.shipped import not_shipped, shipped_dir
@@ -43,10 +42,6 @@ SECTIONS: dict[str, tuple[str, ...]] = {
     **{s: tuple(m.model_fields) for s, m in SECTION_MODELS.items()},
     "reference": tuple(dict.fromkeys(k for m in SHAPE_MODELS.values() for k in m.model_fields)),
 }
-#: Sections the Scenario holds as their validated models (the others as dicts).
-_TYPED = ("reference", "simulation", "design", "controller", "mujoco", "recording", "sensors", "terrain", "plant", "motor")
-#: Keys whose values are matrices (kept as numpy arrays in the Scenario).
-_MATRICES = {"paper": ("W", "K")}
 
 
 @dataclass(frozen=True)
@@ -67,17 +62,17 @@ class Scenario:
     simulation : SimulationSection
     design : DesignSection
         Its matrices F, Q0, R are lists of rows (``np.asarray`` gives the arrays).
+    paper : PaperSection
+        The printed values (None where the paper prints none); W and K are lists of rows.
     controller : ControllerSection
     mujoco : MujocoSection
     recording : RecordingSection
     sensors : SensorsSection
     terrain : TerrainSection
     plant, motor : PlantSection, MotorSection
-        Validated sections (frozen pydantic models; read their keys as attributes, every default
-        is the schema's).
-    paper : dict
-        Validated sections with defaults filled in (optional keys without a default are absent);
-        matrices are numpy arrays.
+        The validated sections: frozen pydantic models of :mod:`wmr_mj.scenario.sections`, read as
+        attributes (``scenario.simulation.duration_s``); every default is the schema's, an optional key
+        left out is None. ``model_dump()`` gives a section's table where one is written out.
     plant_params : PlantParams
         The real robot: the design ``robot`` with the ``[plant]`` and ``[motor]`` differences
         (``plant_params.nominal`` when there are none).
@@ -94,7 +89,7 @@ class Scenario:
     simulation: SimulationSection
     design: DesignSection
     controller: ControllerSection
-    paper: dict
+    paper: PaperSection
     mujoco: MujocoSection
     recording: RecordingSection
     plant: PlantSection = field(default_factory=PlantSection)
@@ -164,21 +159,16 @@ def validate(raw: dict, path: Path | None = None, text: str = "") -> Scenario:
         f = ScenarioFile.model_validate(data)
     except ValidationError as e:
         raise _schema_error(e) from None
-    sections = {s: getattr(f, s).model_dump(exclude_none=True) for s in [*SECTION_MODELS, "reference"]}
-    sections.update({s: getattr(f, s) for s in _TYPED})
-    for s, keys in _MATRICES.items():
-        for k in keys:
-            if k in sections[s]:
-                sections[s][k] = np.array(sections[s][k], dtype=float)
+    sections = {s: getattr(f, s) for s in [*SECTION_MODELS, "reference"]}
     check_consistency(sections)
     check_controller_and_sensors(sections)
     robot_given = {k: v for k, v in (raw.get("robot") or {}).items()}
     robot = RobotParams().with_overrides(robot_given) if robot_given else RobotParams()
     return Scenario(
         name=f.name or (path.stem if path else "scenario"), path=path, text=text, robot=robot,
-        model_variant=sections["model"]["variant"], reference=f.reference,
+        model_variant=f.model.variant, reference=f.reference,
         simulation=f.simulation, design=f.design, controller=f.controller,
-        paper=sections["paper"], mujoco=f.mujoco, recording=f.recording,
+        paper=f.paper, mujoco=f.mujoco, recording=f.recording,
         plant=f.plant, motor=f.motor, terrain=f.terrain,
         plant_params=plant_params(robot, f.plant, f.motor),
         description=f.description, raw=copy.deepcopy(raw), sensors=f.sensors)

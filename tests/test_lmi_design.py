@@ -301,3 +301,16 @@ def test_paper_ellipse_gain_is_sampled_unstable_at_a_corner_of_its_continuous_bo
     assert np.max(np.linalg.eigvals(A - B @ rep.design.K).real) < 0           # every frozen loop is stable
     rho = np.max(np.abs(np.linalg.eigvals(closed_loop_zoh(A, B, rep.design.K, 5e-4))))
     assert rho > 1.2
+
+
+def test_lmi_options_defaults_are_the_schemas():
+    """LMIOptions() and the options of a scenario without LMI keys are the same: the [design] schema's defaults."""
+    from wmr_mj.design.lmi_design import options_from
+    from wmr_mj.scenario import load_scenario
+
+    o = LMIOptions()
+    assert (o.decay_rate_per_s, o.peak_feedback_v, o.initial_error_rad, o.initial_rate_error_rad_s, o.max_vertices,
+            o.solver) == (None, 24.0, 0.1, 1.0, 16, None)
+    assert options_from(load_scenario("paper_circle").design) == o
+    given = load_scenario("paper_circle").with_overrides(design={"peak_feedback_v": 12.0, "max_vertices": 8}).design
+    assert options_from(given) == dataclasses.replace(o, peak_feedback_v=12.0, max_vertices=8)

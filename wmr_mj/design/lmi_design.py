@@ -43,9 +43,14 @@ METHODS = ("sqs", "lmi_min_gain", "lmi_max_decay")
 CHECK_DENSITY = 10
 
 
+def _schema_default(key: str):
+    """The ``[design]`` key's default in the scenario schema."""
+    return DesignSection.model_fields[key].default
+
+
 @dataclass(frozen=True)
 class LMIOptions:
-    """Options of the LMI methods (see the module docstring); SI units.
+    """Options of the LMI methods (see the module docstring); SI units; defaults: the ``[design]`` schema's.
 
     Attributes
     ----------
@@ -61,12 +66,12 @@ class LMIOptions:
         cvxpy solver (default Clarabel, else SCS).
     """
 
-    decay_rate_per_s: float | None = None
-    peak_feedback_v: float = 24.0
-    initial_error_rad: float = 0.1
-    initial_rate_error_rad_s: float = 1.0
-    max_vertices: int = 16
-    solver: str | None = None
+    decay_rate_per_s: float | None = _schema_default("decay_rate_per_s")
+    peak_feedback_v: float = _schema_default("peak_feedback_v")
+    initial_error_rad: float = _schema_default("initial_error_rad")
+    initial_rate_error_rad_s: float = _schema_default("initial_rate_error_rad_s")
+    max_vertices: int = _schema_default("max_vertices")
+    solver: str | None = _schema_default("solver")
 
     def __post_init__(self) -> None:
         checks = {"peak_feedback_v": self.peak_feedback_v, "initial_error_rad": self.initial_error_rad,

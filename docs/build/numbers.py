@@ -9,22 +9,13 @@ from __future__ import annotations
 
 import math
 
+from wmr_mj.number_text import fixed3, sig, tiny
+
 __all__ = ["sig", "tiny", "sci", "fixed3", "maybe", "interval", "ms", "hz", "words", "ratio_range"]
 
 
-def sig(x: float, n: int = 3) -> str:
-    """``x`` to ``n`` significant digits, plain or scientific as ``format(x, '.ng')`` chooses."""
-    return format(float(x), f".{n}g")
 
 
-def tiny(x: float, floor: float) -> str:
-    """``|x|`` to 3 digits, or ``"< 1eK"`` (the next power of ten) when it is below ``floor``: round-off
-    level numbers differ between machines in their digits, not in their order of magnitude."""
-    x = abs(float(x))
-    if x < floor:
-        k = max(math.ceil(math.log10(x)) if x > 0 else -16, -16)
-        return f"< 1e{k}"
-    return f"{x:.3g}"
 
 
 def sci(x: float, decimals: int = 3, floor: float = 1e-12) -> str:
@@ -32,18 +23,6 @@ def sci(x: float, decimals: int = 3, floor: float = 1e-12) -> str:
     return tiny(x, floor) if abs(x) < floor else f"{x:.{decimals}e}"
 
 
-def fixed3(x: float | None) -> str:
-    """Three significant digits in fixed notation where readable (``1e-3 <= |x| < 1e4``), else scientific
-    with two decimals; ``"-"`` for a missing or non-finite number."""
-    if x is None or not math.isfinite(x):
-        return "-"
-    a = abs(x)
-    if a == 0:
-        return "0"
-    if a >= 1e4 or a < 1e-3:
-        return f"{x:.2e}"
-    digits = max(0, 2 - int(math.floor(math.log10(a))))
-    return f"{x:.{digits}f}"
 
 
 def maybe(x: float | None, unit: str = "", digits: int = 3) -> str:

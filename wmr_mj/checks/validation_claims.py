@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+from wmr_mj.number_text import sig, tiny
+
 __all__ = ["K_REL_TOL", "CONVERGED_WHEEL_ERROR_RAD", "TRACKING_WHEEL_ERROR_RAD", "REPRODUCED_REL_TOL",
            "DRIVABLE_FACTOR", "SUPPLY_V", "certificate_verdict", "lyapunov_verdict", "gain_verdict",
            "converges", "reproduced", "supply_verdict", "error_ratios", "claims", "sig", "tiny", "ratio_range"]
@@ -29,19 +31,8 @@ DRIVABLE_FACTOR = 10.0
 SUPPLY_V = 48.0
 
 
-def sig(x: float, n: int = 3) -> str:
-    """``x`` to ``n`` significant digits, plain or scientific as ``format(x, '.ng')`` chooses."""
-    return format(float(x), f".{n}g")
 
 
-def tiny(x: float, floor: float) -> str:
-    """``x`` to 3 digits, or ``"< 10^k"`` (the next power of ten) when it is below ``floor``: round-off
-    level numbers differ between machines in their digits, not in their order of magnitude."""
-    x = abs(float(x))
-    if x < floor:
-        k = max(math.ceil(math.log10(x)) if x > 0 else -16, -16)
-        return f"< 1e{k}"
-    return f"{x:.3g}"
 
 
 def certificate_verdict(max_eig: float) -> bool:

@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 
 from wmr_mj.league.row_fields import JSON_KEYS
+from wmr_mj.number_text import fixed3 as fmt
 
-__all__ = ["COLUMNS", "markdown_table", "league_json", "write_figures", "fmt"]
+__all__ = ["COLUMNS", "markdown_table", "league_json", "write_figures"]
 
 #: Columns of the league table: (metric key, heading, scale to the heading's unit).
 COLUMNS = (
@@ -26,17 +27,6 @@ COLUMNS = (
 )
 
 
-def fmt(x: float) -> str:
-    """Three significant digits, fixed notation where readable."""
-    if x is None or not np.isfinite(x):
-        return "-"
-    a = abs(x)
-    if a == 0:
-        return "0"
-    if a >= 1e4 or a < 1e-3:
-        return f"{x:.2e}"
-    digits = max(0, 2 - int(np.floor(np.log10(a))))
-    return f"{x:.{digits}f}"
 
 
 def markdown_table(rows: list[dict], scenario: str) -> str:
